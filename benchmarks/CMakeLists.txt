@@ -1,0 +1,20 @@
+# One Google Benchmark program per module (benchmarks/<module>.cpp -> bench_<module>), each with
+# its naive or peer baseline in the same binary so ratios come from one run.
+find_package(benchmark REQUIRED)
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src IN LISTS bench_sources)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(bench_${name} ${src})
+  set_target_properties(bench_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  target_include_directories(bench_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(bench_${name} PRIVATE morphage::morphage benchmark::benchmark morphage_project_warnings)
+  foreach(opt hdf5 matio)
+    if(TARGET morphage::${opt})
+      target_link_libraries(bench_${name} PRIVATE morphage::${opt})
+    endif()
+  endforeach()
+  # Per-module peers, resolved where they exist (benchmarks/<module>.cmake may add more).
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/${name}.cmake)
+  endif()
+endforeach()

@@ -1,0 +1,106 @@
+/// \file error.hpp
+/// The error hierarchy: everything the library throws for bad input, bad files or failed numerics
+/// derives from morphage::Error, so `catch (const morphage::Error&)` catches all of it.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace morphage {
+
+/// Root of all morphage exceptions.
+class Error : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+/// An argument is out of range, of the wrong size, non-finite or otherwise unusable.
+class InvalidArgument : public Error {
+public:
+  using Error::Error;
+};
+
+/// A file could not be opened, read, written or renamed.
+class IOError : public Error {
+public:
+  IOError(const std::string& path, const std::string& what)
+      : Error(path + ": " + what), path_(path) {}
+  const std::string& path() const noexcept { return path_; }
+
+private:
+  std::string path_;
+};
+
+/// A file's contents do not follow its format. Carries the file name and either a 1-based line
+/// (text formats) or a byte offset (binary formats); the other is -1.
+class ParseError : public Error {
+public:
+  ParseError(const std::string& file, std::int64_t line, std::int64_t byteOffset, const std::string& what)
+      : Error(format(file, line, byteOffset, what)), file_(file), line_(line), offset_(byteOffset) {}
+
+  static ParseError atLine(const std::string& file, std::int64_t line, const std::string& what) {
+    return ParseError(file, line, -1, what);
+  }
+  static ParseError atByte(const std::string& file, std::int64_t offset, const std::string& what) {
+    return ParseError(file, -1, offset, what);
+  }
+
+  const std::string& file() const noexcept { return file_; }
+  std::int64_t line() const noexcept { return line_; }        ///< 1-based, or -1
+  std::int64_t byteOffset() const noexcept { return offset_; } ///< 0-based, or -1
+
+private:
+  static std::string format(const std::string& file, std::int64_t line, std::int64_t off,
+                            const std::string& what) {
+    std::string s = file;
+    if (line >= 0) s += ":" + std::to_string(line);
+    if (off >= 0) s += ": byte " + std::to_string(off);
+    return s + ": " + what;
+  }
+  std::string file_;
+  std::int64_t line_;
+  std::int64_t offset_;
+};
+
+/// A computation failed numerically (singular system, non-finite intermediate, no convergence
+/// where convergence is required).
+class NumericalError : public Error {
+public:
+  using Error::Error;
+};
+
+/// A progress callback asked to stop.
+class Cancelled : public Error {
+public:
+  Cancelled() : Error("operation cancelled") {}
+  explicit Cancelled(const std::string& what) : Error(what + ": cancelled") {}
+};
+
+namespace detail {
+/// Throws InvalidArgument naming `what` when `cond` is false.
+inline void require(bool cond, const std::string& what) {
+  if (!cond) throw InvalidArgument(what);
+}
+/// Throws InvalidArgument when any of the n values is NaN or infinite.
+template <class Scalar>
+inline void requireFinite(const Scalar* data, std::size_t n, const std::string& what) {
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(static_cast<double>(data[i])))
+      throw InvalidArgument(what + ": non-finite value at index " + std::to_string(i));
+}
+/// Throws InvalidArgument when an Eigen matrix or array holds NaN or infinity, naming the
+/// first offending (row, column).
+template <class Derived>
+inline void requireFinite(const Eigen::DenseBase<Derived>& m, const std::string& what) {
+  for (Eigen::Index c = 0; c < m.cols(); ++c)
+    for (Eigen::Index r = 0; r < m.rows(); ++r)
+      if (!std::isfinite(static_cast<double>(m(r, c))))
+        throw InvalidArgument(what + ": non-finite value at (" + std::to_string(r) + ", " +
+                              std::to_string(c) + ")");
+}
+}  // namespace detail
+}  // namespace morphage

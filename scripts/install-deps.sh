@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs every Debian package morphage uses. Idempotent: already-installed packages are skipped.
+#   scripts/install-deps.sh           build + test dependencies (what scripts/test.sh needs)
+#   scripts/install-deps.sh --peers   also the large peer libraries used only by benchmarks (ITK)
+set -euo pipefail
+
+core=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev libnanoflann-dev libstb-dev      # the library's own dependencies
+  catch2 libbenchmark-dev libcli11-dev nlohmann-json3-dev   # tests, benchmarks, the CLI
+  libhdf5-dev libmatio-dev libopenblas-dev liblapacke-dev   # optional backends (statismo HDF5, BFM .mat, BLAS)
+  libomp-14-dev clang libclang-rt-14-dev         # OpenMP for clang, libFuzzer and sanitizers
+  python3-numpy python3-scipy python3-h5py       # independent references in tests
+  libsvm-tools libtinyobjloader-dev              # peers: LIBSVM (svm-train/svm-predict), tinyobjloader
+  inventor-clients                               # ivcat, converts the Cyberware heads (fetch-data.sh)
+  doxygen
+)
+peers=(libinsighttoolkit5-dev)
+
+want=("${core[@]}")
+[[ "${1:-}" == "--peers" ]] && want+=("${peers[@]}")
+
+missing=()
+for p in "${want[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+echo "install-deps: all ${#want[@]} packages present"

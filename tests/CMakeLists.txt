@@ -1,0 +1,83 @@
+# Tests mirror include/morphage: tests/<module>/*.test.cpp become one executable per module
+# (few translation units, because Eigen-heavy files compile slowly). Cases tagged [slow] run
+# only in the "slow" ctest label, which the default run excludes (ctest -LE slow).
+find_package(Catch2 2 REQUIRED)
+find_package(Python3 COMPONENTS Interpreter)
+
+add_library(morphage_catch_main OBJECT support/catch_main.cpp)
+target_link_libraries(morphage_catch_main PUBLIC Catch2::Catch2)
+
+set(MORPHAGE_TEST_MODULES core traits adaptors geometry image io model learn fitting registration
+    capture wrinkle render aging conformance)
+foreach(module IN LISTS MORPHAGE_TEST_MODULES)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.test.cpp)
+  if(NOT sources)
+    continue()
+  endif()
+  add_executable(test_${module} ${sources} $<TARGET_OBJECTS:morphage_catch_main>)
+  target_link_libraries(test_${module} PRIVATE morphage::morphage Catch2::Catch2 morphage_project_warnings)
+  foreach(opt hdf5 matio)
+    if(TARGET morphage::${opt})
+      target_link_libraries(test_${module} PRIVATE morphage::${opt})
+    endif()
+  endforeach()
+  target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(test_${module} PRIVATE
+    MORPHAGE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    MORPHAGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MORPHAGE_FETCHED_DATA_DIR="${PROJECT_SOURCE_DIR}/build/data"
+    MORPHAGE_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+    MORPHAGE_PYTHON="${Python3_EXECUTABLE}")
+  add_test(NAME ${module} COMMAND test_${module} "~[slow]" --warn NoAssertions)
+  add_test(NAME ${module}_slow COMMAND test_${module} "[slow]")
+  set_tests_properties(${module}_slow PROPERTIES LABELS slow)
+endforeach()
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+# Every public header compiles on its own (and warning-free) under the configured standard.
+file(GLOB_RECURSE public_headers CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
+     ${PROJECT_SOURCE_DIR}/include/morphage/*.hpp)
+set(header_sources)
+foreach(h IN LISTS public_headers)
+  if(h MATCHES "hdf5" AND NOT TARGET morphage::hdf5)
+    continue()
+  endif()
+  if(h MATCHES "matio|bfm2009" AND NOT TARGET morphage::matio)
+    continue()
+  endif()
+  string(MAKE_C_IDENTIFIER ${h} id)
+  set(src ${CMAKE_CURRENT_BINARY_DIR}/header_check/${id}.cpp)
+  file(CONFIGURE OUTPUT ${src} CONTENT "#include <${h}>\n#include <${h}>  // include guard\nint ${id}_anchor() { return 0; }\n")
+  list(APPEND header_sources ${src})
+endforeach()
+add_library(morphage_header_check OBJECT ${header_sources})
+target_link_libraries(morphage_header_check PRIVATE morphage::morphage morphage_project_warnings)
+foreach(opt hdf5 matio)
+  if(TARGET morphage::${opt})
+    target_link_libraries(morphage_header_check PRIVATE morphage::${opt})
+  endif()
+endforeach()
+target_compile_options(morphage_header_check PRIVATE -Werror)
+
+# Compile-fail tests: an unadapted type must produce the documented diagnostic.
+file(GLOB compile_fail_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/*.cpp)
+get_target_property(eigen_inc Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+set(compile_fail_includes)
+foreach(dir IN ITEMS ${eigen_inc} ${MORPHAGE_NANOFLANN_INCLUDE_DIR} ${MORPHAGE_STB_INCLUDE_DIR})
+  if(NOT dir STREQUAL "/usr/include")  # -isystem /usr/include breaks #include_next in libstdc++
+    list(APPEND compile_fail_includes -isystem ${dir})
+  endif()
+endforeach()
+foreach(src IN LISTS compile_fail_sources)
+  get_filename_component(name ${src} NAME_WE)
+  file(STRINGS ${src} expect REGEX "^// expect: ")
+  string(REPLACE "// expect: " "" expect "${expect}")
+  add_test(NAME compile_fail_${name}
+           COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only -I${PROJECT_SOURCE_DIR}/include
+                   ${compile_fail_includes} ${src})
+  set_tests_properties(compile_fail_${name} PROPERTIES PASS_REGULAR_EXPRESSION "${expect}")
+endforeach()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/package/CMakeLists.txt)
+  add_subdirectory(package)
+endif()

@@ -1,0 +1,47 @@
+// Shared helpers for the test suite: data paths, temporary files, peers (numpy, svm-train, ...).
+#pragma once
+
+#include <catch2/catch.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <sys/stat.h>
+
+namespace morphage_test {
+
+/// Committed small data (tests/data).
+inline std::string dataPath(const std::string& name) { return std::string(MORPHAGE_TEST_DATA_DIR) + "/" + name; }
+
+/// A fresh path in the build tree's scratch folder.
+inline std::string tmpPath(const std::string& name) { return std::string(MORPHAGE_TEST_TMP_DIR) + "/" + name; }
+
+inline bool fileExists(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+/// The Python interpreter CMake found (for numpy/h5py/scipy references).
+inline std::string python() { return MORPHAGE_PYTHON; }
+
+/// Runs a shell command and returns its exit status.
+inline int run(const std::string& cmd) { return std::system(cmd.c_str()); }
+
+/// True when a peer tool (a command, or a python module as "python:numpy") is available.
+/// When MORPHAGE_REQUIRE_PEERS=1 (set by CI) a missing peer fails the test instead of skipping,
+/// so a comparison can never silently not happen.
+inline bool havePeer(const std::string& peer) {
+  bool ok;
+  if (peer.rfind("python:", 0) == 0)
+    ok = run("\"" + python() + "\" -c 'import " + peer.substr(7) + "' >/dev/null 2>&1") == 0;
+  else
+    ok = run("command -v " + peer + " >/dev/null 2>&1") == 0;
+  if (!ok) {
+    const char* req = std::getenv("MORPHAGE_REQUIRE_PEERS");
+    if (req && std::string(req) == "1") FAIL("required peer missing: " << peer);
+    WARN("peer " << peer << " not available; comparison skipped");
+  }
+  return ok;
+}
+
+}  // namespace morphage_test
