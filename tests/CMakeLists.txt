@@ -2,7 +2,12 @@
 # (few translation units, because Eigen-heavy files compile slowly). Cases tagged [slow] run
 # only in the "slow" ctest label, which the default run excludes (ctest -LE slow).
 find_package(Catch2 2 REQUIRED)
-find_package(Python3 COMPONENTS Interpreter)
+# numpy/scipy/h5py come from Debian packages, i.e. for the system interpreter; prefer it over
+# any pyenv/venv python3 earlier on PATH.
+find_program(MORPHAGE_PYTHON_EXECUTABLE python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT MORPHAGE_PYTHON_EXECUTABLE)
+  find_program(MORPHAGE_PYTHON_EXECUTABLE python3)
+endif()
 
 add_library(morphage_catch_main OBJECT support/catch_main.cpp)
 target_link_libraries(morphage_catch_main PUBLIC Catch2::Catch2)
@@ -27,7 +32,11 @@ foreach(module IN LISTS MORPHAGE_TEST_MODULES)
     MORPHAGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MORPHAGE_FETCHED_DATA_DIR="${PROJECT_SOURCE_DIR}/build/data"
     MORPHAGE_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"
-    MORPHAGE_PYTHON="${Python3_EXECUTABLE}")
+    MORPHAGE_PYTHON="${MORPHAGE_PYTHON_EXECUTABLE}"
+    MORPHAGE_CLI="${PROJECT_BINARY_DIR}/bin/morphage")
+  if(TARGET morphage_cli)
+    add_dependencies(test_${module} morphage_cli)  # tests drive the CLI as users do
+  endif()
   add_test(NAME ${module} COMMAND test_${module} "~[slow]" --warn NoAssertions)
   add_test(NAME ${module}_slow COMMAND test_${module} "[slow]")
   set_tests_properties(${module}_slow PROPERTIES LABELS slow)

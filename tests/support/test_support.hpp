@@ -24,6 +24,9 @@ inline bool fileExists(const std::string& p) {
 /// The Python interpreter CMake found (for numpy/h5py/scipy references).
 inline std::string python() { return MORPHAGE_PYTHON; }
 
+/// Path of the built `morphage` command (tests drive it exactly as users and checkers do).
+inline std::string cli() { return MORPHAGE_CLI; }
+
 /// Runs a shell command and returns its exit status.
 inline int run(const std::string& cmd) { return std::system(cmd.c_str()); }
 
