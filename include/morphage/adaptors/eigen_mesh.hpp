@@ -51,7 +51,9 @@ EigenMeshView<MatV, MatF> makeEigenMeshView(MatV& V, const MatF& F) {
   return EigenMeshView<MatV, MatF>(V, F);
 }
 template <class MatV, class MatF>
-void makeEigenMeshView(MatV&&, const MatF&) = delete;  // no temporaries
+void makeEigenMeshView(MatV&&, const MatF&) = delete;  // no temporary V
+template <class MatV, class MatF>
+void makeEigenMeshView(MatV&, const MatF&&) = delete;  // no temporary F
 
 template <class MatV, class MatF>
 struct mesh_traits<EigenMeshView<MatV, MatF>> {

@@ -71,8 +71,11 @@ struct has_vertex_access : std::false_type {};
 template <class M>
 struct has_vertex_access<M, traits_detail::void_t<typename mesh_traits<M>::scalar,
                                                   decltype(mesh_traits<M>::vertex(std::declval<const M&>(), std::size_t{}))>>
-    : std::is_convertible<decltype(mesh_traits<M>::vertex(std::declval<const M&>(), std::size_t{})),
-                          Eigen::Matrix<typename mesh_traits<M>::scalar, 3, 1>> {};
+    : std::integral_constant<
+          bool, std::is_convertible<decltype(mesh_traits<M>::vertex(std::declval<const M&>(), std::size_t{})),
+                                    Eigen::Matrix<typename mesh_traits<M>::scalar, 3, 1>>::value &&
+                    // Eigen's converting constructor is not size-checked: demand three entries.
+                    std::decay_t<decltype(mesh_traits<M>::vertex(std::declval<const M&>(), std::size_t{}))>::SizeAtCompileTime == 3> {};
 
 template <class M, class = void>
 struct has_face_access : std::false_type {};
