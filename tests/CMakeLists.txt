@@ -66,7 +66,8 @@ foreach(opt hdf5 matio)
     target_link_libraries(morphage_header_check PRIVATE morphage::${opt})
   endif()
 endforeach()
-target_compile_options(morphage_header_check PRIVATE -Werror)
+# Only parsing matters here: no optimisation or debug info, so the check stays cheap.
+target_compile_options(morphage_header_check PRIVATE -Werror -O0 -g0)
 
 # Compile-fail tests: an unadapted type must produce the documented diagnostic.
 file(GLOB compile_fail_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/*.cpp)
@@ -86,6 +87,8 @@ foreach(src IN LISTS compile_fail_sources)
                    ${compile_fail_includes} ${src})
   set_tests_properties(compile_fail_${name} PROPERTIES PASS_REGULAR_EXPRESSION "${expect}")
 endforeach()
+
+add_subdirectory(fuzz)  # libFuzzer targets; only with clang, excluded from `all`
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/package/CMakeLists.txt)
   add_subdirectory(package)

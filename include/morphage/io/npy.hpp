@@ -19,8 +19,8 @@
 namespace morphage {
 namespace io {
 
-/// Element types .npy files may hold here.
-enum class NpyType { Float32, Float64, Int32, Int64, UInt8 };
+/// Element types .npy files may hold here (Bool is numpy's '|b1', read only: masks).
+enum class NpyType { Float32, Float64, Int32, Int64, UInt8, Bool };
 
 /// numpy's name for a type ("float32", ...), for messages and `morphage info`.
 inline const char* npyTypeName(NpyType t) {
@@ -30,6 +30,7 @@ inline const char* npyTypeName(NpyType t) {
     case NpyType::Int32: return "int32";
     case NpyType::Int64: return "int64";
     case NpyType::UInt8: return "uint8";
+    case NpyType::Bool: return "bool";
   }
   return "?";
 }
@@ -37,7 +38,7 @@ inline std::size_t npyTypeSize(NpyType t) {
   switch (t) {
     case NpyType::Float32: case NpyType::Int32: return 4;
     case NpyType::Float64: case NpyType::Int64: return 8;
-    case NpyType::UInt8: return 1;
+    case NpyType::UInt8: case NpyType::Bool: return 1;
   }
   return 0;
 }
@@ -72,6 +73,7 @@ struct NpyArray {
       case NpyType::Int32: { std::int32_t v; std::memcpy(&v, p, 4); return T(v); }
       case NpyType::Int64: { std::int64_t v; std::memcpy(&v, p, 8); return T(v); }
       case NpyType::UInt8: return T(*p);
+      case NpyType::Bool: return T(*p != 0);
     }
     return T(0);
   }
@@ -169,8 +171,9 @@ inline NpyArray parseNpy(const std::string& data, const std::string& name = "<np
   else if (code == "i4") a.type = NpyType::Int32;
   else if (code == "i8") a.type = NpyType::Int64;
   else if (code == "u1") a.type = NpyType::UInt8;
+  else if (code == "b1") a.type = NpyType::Bool;
   else throw fail(hoff + std::int64_t(p), "unsupported dtype '" + descr +
-                                          "' (expected float32, float64, int32, int64 or uint8)");
+                                          "' (expected float32, float64, int32, int64, uint8 or bool)");
   // fortran_order
   p = detail_npy::findValue(h, "fortran_order");
   if (p == std::string::npos) throw fail(hoff, "header has no 'fortran_order'");
@@ -258,6 +261,7 @@ std::string encodeNpy(const T* data, const std::vector<std::size_t>& shape, bool
     case NpyType::Int32: descr = "<i4"; break;
     case NpyType::Int64: descr = "<i8"; break;
     case NpyType::UInt8: descr = "|u1"; break;
+    case NpyType::Bool: descr = "|b1"; break;
   }
   std::string shp = "(";
   std::size_t n = 1;

@@ -1,0 +1,149 @@
+// `morphage info FILE`: what a mesh (OBJ/PLY/OFF), a NumPy array (.npy) or an image (PNG/JPEG)
+// holds. Plain "key: value" lines (stable, e.g. `vertices: 468`, `triangles: 898`), or JSON.
+#include <morphage/io/image_io.hpp>
+#include <morphage/io/mesh_io.hpp>
+#include <morphage/io/npy.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+#include "command.hpp"
+
+namespace {
+
+enum class Kind { Mesh, Npy, Image };
+
+Kind detectKind(const std::string& path) {
+  if (morphage::io::isMeshPath(path)) return Kind::Mesh;
+  const std::string ext = morphage::io::detail_text::extension(path);
+  if (ext == ".npy") return Kind::Npy;
+  if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") return Kind::Image;
+  // Unknown extension: look at the first bytes.
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw morphage::IOError(path, "cannot open for reading");
+  unsigned char head[8] = {0};
+  const std::size_t n = std::fread(head, 1, sizeof head, f);
+  std::fclose(f);
+  if (n >= 6 && std::string(reinterpret_cast<char*>(head), 6) == "\x93NUMPY") return Kind::Npy;
+  if ((n >= 4 && head[0] == 0x89 && head[1] == 'P') || (n >= 2 && head[0] == 0xFF && head[1] == 0xD8)) return Kind::Image;
+  throw morphage::InvalidArgument("info: cannot tell what " + path +
+                                  " is (expected .obj, .ply, .off, .npy, .png, .jpg or .jpeg)");
+}
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(9);
+  s << v;
+  return s.str();
+}
+
+void infoMesh(const std::string& path, bool json) {
+  const auto m = morphage::io::readMesh<double>(path);
+  const std::string ext = morphage::io::detail_text::extension(path).substr(1);
+  std::string uvs = "none";
+  if (m.hasUVs()) uvs = m.uvFaces.rows() > 0 ? "per-corner (" + std::to_string(m.uvs.rows()) + ")" : "per-vertex";
+  Eigen::RowVector3d lo = Eigen::RowVector3d::Zero(), hi = Eigen::RowVector3d::Zero();
+  if (m.vertices.rows() > 0) {
+    lo = m.vertices.colwise().minCoeff();
+    hi = m.vertices.colwise().maxCoeff();
+  }
+  if (json) {
+    nlohmann::json j;
+    j["file"] = path;
+    j["kind"] = "mesh";
+    j["format"] = ext;
+    j["vertices"] = m.numVertices();
+    j["triangles"] = m.numFaces();
+    j["uvs"] = m.hasUVs() ? (m.uvFaces.rows() > 0 ? "per-corner" : "per-vertex") : "none";
+    j["normals"] = m.hasNormals();
+    j["colors"] = m.hasColors();
+    j["texture"] = m.textureFile;
+    j["bbox_min"] = {lo(0), lo(1), lo(2)};
+    j["bbox_max"] = {hi(0), hi(1), hi(2)};
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::cout << "file: " << path << "\n"
+            << "kind: mesh\n"
+            << "format: " << ext << "\n"
+            << "vertices: " << m.numVertices() << "\n"
+            << "triangles: " << m.numFaces() << "\n"
+            << "uvs: " << uvs << "\n"
+            << "normals: " << (m.hasNormals() ? "yes" : "no") << "\n"
+            << "colors: " << (m.hasColors() ? "yes" : "no") << "\n";
+  if (!m.textureFile.empty()) std::cout << "texture: " << m.textureFile << "\n";
+  std::cout << "bounding box min: " << fmt(lo(0)) << " " << fmt(lo(1)) << " " << fmt(lo(2)) << "\n"
+            << "bounding box max: " << fmt(hi(0)) << " " << fmt(hi(1)) << " " << fmt(hi(2)) << "\n"
+            << "bounding box size: " << fmt(hi(0) - lo(0)) << " " << fmt(hi(1) - lo(1)) << " " << fmt(hi(2) - lo(2))
+            << "\n";
+}
+
+void infoNpy(const std::string& path, bool json) {
+  const auto a = morphage::io::readNpy(path);
+  if (json) {
+    nlohmann::json j;
+    j["file"] = path;
+    j["kind"] = "npy";
+    j["dtype"] = morphage::io::npyTypeName(a.type);
+    j["shape"] = a.shape;
+    j["order"] = a.fortranOrder ? "F" : "C";
+    j["elements"] = a.numElements();
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::cout << "file: " << path << "\n"
+            << "kind: npy\n"
+            << "dtype: " << morphage::io::npyTypeName(a.type) << "\n"
+            << "shape: " << a.shapeString() << "\n"
+            << "order: " << (a.fortranOrder ? "F (Fortran, column-major)" : "C (row-major)") << "\n"
+            << "elements: " << a.numElements() << "\n";
+}
+
+void infoImage(const std::string& path, bool json) {
+  const auto info = morphage::io::readImageInfo(path);
+  // Decoding proves the pixel data is intact, not only the header.
+  if (info.bitDepth == 16) (void)morphage::io::readImage16(path);
+  else (void)morphage::io::readImage(path);
+  if (json) {
+    nlohmann::json j;
+    j["file"] = path;
+    j["kind"] = "image";
+    j["format"] = info.format;
+    j["width"] = info.width;
+    j["height"] = info.height;
+    j["channels"] = info.channels;
+    j["bit_depth"] = info.bitDepth;
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::cout << "file: " << path << "\n"
+            << "kind: image\n"
+            << "format: " << info.format << "\n"
+            << "width: " << info.width << "\n"
+            << "height: " << info.height << "\n"
+            << "channels: " << info.channels << "\n"
+            << "bit depth: " << info.bitDepth << "\n";
+}
+
+void setupInfo(CLI::App& app) {
+  auto* cmd = app.add_subcommand("info", "Print what a mesh (.obj .ply .off), NumPy array (.npy) or image (.png .jpg) holds");
+  auto file = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  cmd->add_option("FILE", *file, "mesh, .npy or image file")->required();
+  cmd->add_flag("--json", *json, "print JSON instead of key: value lines");
+  cmd->callback([file, json] {
+    switch (detectKind(*file)) {
+      case Kind::Mesh: infoMesh(*file, *json); break;
+      case Kind::Npy: infoNpy(*file, *json); break;
+      case Kind::Image: infoImage(*file, *json); break;
+    }
+  });
+}
+
+}  // namespace
+
+MORPHAGE_CLI_COMMAND(setupInfo);
