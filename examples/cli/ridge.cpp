@@ -1,0 +1,68 @@
+// `morphage ridge`: the ridge-regression map between two coefficient spaces (thesis eq. 4.25).
+//
+//   morphage ridge --from A.npy --to B.npy (--lambda L | --lambda auto) --out M.npy
+//
+// A (p x mf) and B (p x ms) hold one paired sample per ROW; M (ms x mf) maps a source vector to
+// its target, beta = M alpha. `--lambda auto` picks lambda by closed-form leave-one-out
+// cross-validation. Prints {"lambda": ..., "looError": ...} on stdout.
+#include <morphage/core/error.hpp>
+#include <morphage/io/npy.hpp>
+#include <morphage/model/ridge_map.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "command.hpp"
+
+namespace {
+
+struct RidgeArgs {
+  std::string from, to, lambda, out;
+};
+
+void setupRidge(CLI::App& app) {
+  auto a = std::make_shared<RidgeArgs>();
+  auto* cmd = app.add_subcommand("ridge", "ridge-regression map M = B (A^T A + lambda I)^-1 A^T between coefficient spaces");
+  cmd->add_option("--from", a->from, "p x mf .npy, source coefficients, one sample per row")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--to", a->to, "p x ms .npy, target coefficients, one sample per row")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--lambda", a->lambda, "regularisation weight >= 0, or 'auto' (leave-one-out)")->required();
+  cmd->add_option("--out", a->out, "ms x mf .npy map (beta = M alpha)")->required();
+  cmd->callback([a]() {
+    const auto A = morphage::io::readNpyMatrix<double>(a->from);
+    const auto B = morphage::io::readNpyMatrix<double>(a->to);
+    if (A.rows() != B.rows())
+      throw morphage::InvalidArgument("ridge: --from has " + std::to_string(A.rows()) + " samples (rows), --to has " +
+                                      std::to_string(B.rows()));
+    morphage::RidgeMap<double> map;
+    if (a->lambda == "auto") {
+      map = morphage::RidgeMap<double>::fitAuto(A.transpose(), B.transpose());
+    } else {
+      double lambda = 0;
+      std::size_t used = 0;
+      try {
+        lambda = std::stod(a->lambda, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != a->lambda.size() || !(lambda >= 0))
+        throw morphage::InvalidArgument("ridge: --lambda must be a number >= 0 or 'auto', got '" + a->lambda + "'");
+      map = morphage::RidgeMap<double>::fit(A.transpose(), B.transpose(), lambda);
+    }
+    morphage::io::writeNpy(a->out, map.matrix());
+    nlohmann::json j;
+    j["lambda"] = map.lambda();
+    if (A.rows() >= 2) {
+      const double e = morphage::RidgeMap<double>::looError(A.transpose(), B.transpose(), map.lambda());
+      if (std::isfinite(e)) j["looError"] = e;
+      else j["looError"] = nullptr;
+    }
+    std::cout << j.dump() << "\n";
+  });
+}
+
+MORPHAGE_CLI_COMMAND(setupRidge);
+
+}  // namespace

@@ -1,0 +1,260 @@
+// PCAModel (thesis chapter 3): exactness against numpy's SVD and an Eigen SVD, the thesis's
+// formulas (3.2, 3.9, 3.10, 3.12, 3.15), options, restriction, cancellation, and the
+// `morphage pca` command driven as users drive it.
+#include <morphage/io/npy.hpp>
+#include <morphage/model/pca_model.hpp>
+
+#include <Eigen/SVD>
+
+#include <cmath>
+#include <fstream>
+#include <string>
+
+#include "support/test_support.hpp"
+
+using morphage::PCABuildOptions;
+using morphage::PCAModel;
+using morphage::Random;
+using RowMatrixd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+namespace {
+
+/// m x n samples X = V diag(s) U^T * scale + offset with a prescribed spectrum s (random
+/// orthonormal U, V), so the centred data have known singular values up to the centring.
+RowMatrixd spectrumData(Eigen::Index m, Eigen::Index n, double decayDecades, std::uint64_t seed) {
+  Random rng(seed);
+  auto gauss = [&](Eigen::Index r, Eigen::Index c) {
+    Eigen::MatrixXd G(r, c);
+    for (Eigen::Index j = 0; j < c; ++j)
+      for (Eigen::Index i = 0; i < r; ++i) G(i, j) = rng.normal();
+    return G;
+  };
+  const Eigen::Index k = std::min(m, n);
+  Eigen::MatrixXd U = Eigen::HouseholderQR<Eigen::MatrixXd>(gauss(n, k)).householderQ() * Eigen::MatrixXd::Identity(n, k);
+  Eigen::MatrixXd V = Eigen::HouseholderQR<Eigen::MatrixXd>(gauss(m, k)).householderQ() * Eigen::MatrixXd::Identity(m, k);
+  Eigen::VectorXd s(k);
+  for (Eigen::Index i = 0; i < k; ++i) s(i) = 30.0 * std::pow(10.0, -decayDecades * double(i) / double(std::max<Eigen::Index>(1, k - 1)));
+  RowMatrixd X = V * s.asDiagonal() * U.transpose();
+  Eigen::RowVectorXd offset(n);
+  for (Eigen::Index j = 0; j < n; ++j) offset(j) = 100.0 * rng.normal();
+  X.rowwise() += offset;
+  return X;
+}
+
+/// Largest principal-angle sine between span(A) and span(B) (orthonormal columns, same count):
+/// || (I - A A^T) B ||_2.
+double subspaceDistance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+  const Eigen::MatrixXd R = B - A * (A.transpose() * B);
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(R).singularValues()(0);
+}
+
+/// Reference: Eigen's Jacobi SVD of the centred data (an independent, slow, accurate route).
+struct Reference {
+  Eigen::VectorXd mean, s;
+  Eigen::MatrixXd U;
+};
+Reference referenceSvd(const RowMatrixd& X) {
+  Reference r;
+  r.mean = X.colwise().mean().transpose();
+  const Eigen::MatrixXd Xc = X.rowwise() - r.mean.transpose();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Xc, Eigen::ComputeThinV);
+  r.s = svd.singularValues();
+  r.U = svd.matrixV();
+  return r;
+}
+
+std::string writePython(const std::string& name, const std::string& code) {
+  const std::string p = morphage_test::tmpPath(name);
+  std::ofstream(p) << code;
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("PCAModel: stddev and subspace equal an SVD of the centred data (Gram and covariance routes)", "[model][pca]") {
+  struct Case {
+    Eigen::Index m, n;
+    double decades;
+  };
+  for (const Case c : {Case{40, 150, 0.5}, Case{60, 200, 6.0}, Case{120, 50, 5.0}, Case{30, 30, 3.0}}) {
+    CAPTURE(c.m, c.n, c.decades);
+    const RowMatrixd X = spectrumData(c.m, c.n, c.decades, 11 + std::uint64_t(c.m));
+    const Reference ref = referenceSvd(X);
+    const PCAModel<double> model = PCAModel<double>::build(X);
+    const Eigen::Index rank = std::min(c.m - 1, c.n);
+    REQUIRE(model.numComponents() == rank);
+    REQUIRE(model.mean().isApprox(ref.mean, 1e-14));
+    for (Eigen::Index i = 0; i < rank; ++i) {
+      CAPTURE(i, ref.s(i) / ref.s(0));
+      CHECK(std::abs(model.stddev()(i) - ref.s(i) / std::sqrt(double(c.m))) <= 1e-9 * ref.s(i) / std::sqrt(double(c.m)));
+    }
+    CHECK((model.basis().transpose() * model.basis() - Eigen::MatrixXd::Identity(rank, rank)).cwiseAbs().maxCoeff() < 1e-7);
+    // Subspaces of the leading j components agree wherever there is a spectral gap, and so do
+    // the single directions (sign-free) when the singular values are distinct.
+    for (Eigen::Index j : {Eigen::Index(1), rank / 2, rank}) {
+      CHECK(subspaceDistance(ref.U.leftCols(j), model.basis().leftCols(j)) < 1e-9);
+    }
+    for (Eigen::Index i = 0; i < rank; ++i)
+      CHECK(std::abs(std::abs(ref.U.col(i).dot(model.basis().col(i))) - 1.0) < 1e-9);
+  }
+}
+
+TEST_CASE("PCAModel: thesis formulas 3.10, 3.12, 3.15 and options", "[model][pca]") {
+  const RowMatrixd X = spectrumData(25, 60, 2.0, 3);
+  const PCAModel<double> model = PCAModel<double>::build(X);
+  const Eigen::Index k = model.numComponents();
+  Random rng(7);
+
+  SECTION("coefficients (3.12) invert the reconstruction (3.10) and training data are reproduced") {
+    const Eigen::VectorXd alpha = model.sampleCoefficients(rng);
+    const Eigen::VectorXd v = model.instance(alpha);
+    CHECK(model.coefficients(v).isApprox(alpha, 1e-10));
+    for (Eigen::Index r = 0; r < X.rows(); ++r) CHECK(model.project(X.row(r).transpose()).isApprox(X.row(r).transpose(), 1e-10));
+    const RowMatrixd C = model.coefficientsOfRows(X.topRows(5));
+    for (Eigen::Index r = 0; r < 5; ++r) CHECK(C.row(r).transpose().isApprox(model.coefficients(X.row(r).transpose()), 1e-12));
+    // The training coefficients are white: covariance (1/m) sum alpha alpha^T = I (thesis 3.8).
+    const RowMatrixd A = model.coefficientsOfRows(X);
+    const Eigen::MatrixXd cov = A.transpose() * A / double(X.rows());
+    CHECK((cov - Eigen::MatrixXd::Identity(k, k)).cwiseAbs().maxCoeff() < 1e-9);
+  }
+  SECTION("log prior (3.15), Mahalanobis distance, explained variance, noise variance") {
+    const Eigen::VectorXd a = model.sampleCoefficients(rng);
+    const double pi = 3.14159265358979323846;
+    CHECK(model.logPrior(a) == Approx(-0.5 * a.squaredNorm() - 0.5 * double(k) * std::log(2 * pi)).epsilon(1e-14));
+    CHECK(model.mahalanobisDistance(model.instance(a)) == Approx(a.norm()).epsilon(1e-10));
+    CHECK(model.explainedVariance().sum() == Approx(1.0).epsilon(1e-12));
+    CHECK(model.noiseVariance() == Approx(0.0).margin(1e-20));
+    // Truncated build: PPCA noise = discarded variance / discarded directions.
+    PCABuildOptions o;
+    o.maxComponents = 5;
+    const PCAModel<double> t = PCAModel<double>::build(X, o);
+    REQUIRE(t.numComponents() == 5);
+    const double discarded = model.variance().tail(k - 5).sum();
+    CHECK(t.noiseVariance() == Approx(discarded / double(X.cols() - 5)).epsilon(1e-10));
+    CHECK(t.stddev().isApprox(model.stddev().head(5), 1e-12));
+  }
+  SECTION("variance fraction and unbiased normalisation") {
+    PCABuildOptions o;
+    o.varianceFraction = 0.8;
+    const PCAModel<double> t = PCAModel<double>::build(X, o);
+    const Eigen::VectorXd ev = model.explainedVariance();
+    double acc = 0;
+    Eigen::Index need = 0;
+    while (acc < 0.8) acc += ev(need++);
+    CHECK(t.numComponents() == need);
+    o = PCABuildOptions();
+    o.normalization = morphage::PCANormalization::Unbiased;
+    const PCAModel<double> u = PCAModel<double>::build(X, o);
+    CHECK(u.stddev().isApprox(model.stddev() * std::sqrt(double(X.rows()) / double(X.rows() - 1)), 1e-12));
+  }
+  SECTION("sampling: reproducible, and instance covariance matches U diag(sigma^2) U^T") {
+    Random r1(42), r2(42);
+    CHECK(model.sample(r1) == model.sample(r2));
+    const int N = 4000;
+    Eigen::VectorXd acc = Eigen::VectorXd::Zero(k);
+    for (int i = 0; i < N; ++i) acc += model.coefficients(model.sample(r1)).array().square().matrix();
+    acc /= N;
+    CHECK((acc.array() - 1.0).abs().maxCoeff() < 0.15);  // chi-square mean 1, sd sqrt(2/N) ~ 0.022
+  }
+  SECTION("restriction to a vertex subset: rows 3i..3i+2, least-squares coefficients") {
+    const std::vector<Eigen::Index> verts{0, 3, 7, 12, 19, 2, 5, 9, 14, 16};  // 30 rows >= k = 24
+    const PCAModel<double> r = model.restrictToVertices(verts);
+    REQUIRE(r.dimension() == 30);
+    CHECK_FALSE(r.isOrthonormal());
+    CHECK(r.basis().row(3) == model.basis().row(9));
+    const Eigen::VectorXd a = model.sampleCoefficients(rng);
+    const Eigen::VectorXd full = model.instance(a);
+    Eigen::VectorXd part(30);
+    for (std::size_t i = 0; i < verts.size(); ++i) part.segment(Eigen::Index(i) * 3, 3) = full.segment(verts[i] * 3, 3);
+    CHECK(r.instance(a).isApprox(part, 1e-12));
+    CHECK(r.coefficients(part).isApprox(a, 1e-7));
+    CHECK_THROWS_AS(model.restrictToVertices({0, 20}), morphage::InvalidArgument);
+  }
+  SECTION("float models agree with double to float precision") {
+    const PCAModel<float> f = PCAModel<float>::build(X.cast<float>().eval());
+    REQUIRE(f.numComponents() >= 10);
+    for (Eigen::Index i = 0; i < 10; ++i) CHECK(f.stddev()(i) == Approx(model.stddev()(i)).epsilon(1e-3));
+  }
+}
+
+TEST_CASE("PCAModel: input validation, progress and cancellation", "[model][pca]") {
+  RowMatrixd X = spectrumData(20, 40, 1.0, 5);
+  CHECK_THROWS_AS(PCAModel<double>::build(X.topRows(1)), morphage::InvalidArgument);
+  RowMatrixd bad = X;
+  bad(3, 17) = std::nan("");
+  CHECK_THROWS_WITH(PCAModel<double>::build(bad), Catch::Contains("non-finite"));
+  PCABuildOptions o;
+  o.varianceFraction = 1.5;
+  CHECK_THROWS_AS(PCAModel<double>::build(X, o), morphage::InvalidArgument);
+  std::size_t calls = 0;
+  o = PCABuildOptions();
+  o.progress = [&](const morphage::Progress& p) { return ++calls < 3 || p.stage == "never"; };
+  CHECK_THROWS_AS(PCAModel<double>::build(X, o), morphage::Cancelled);
+  calls = 0;
+  o.progress = [&](const morphage::Progress&) { ++calls; return true; };
+  CHECK_NOTHROW(PCAModel<double>::build(X, o));
+  CHECK(calls > 4);
+  CHECK_THROWS_AS(PCAModel<double>(Eigen::VectorXd::Zero(3), Eigen::MatrixXd::Zero(3, 2), Eigen::VectorXd::Ones(3)),
+                  morphage::InvalidArgument);
+}
+
+TEST_CASE("morphage pca build/project/sample agree with numpy", "[model][pca][cli]") {
+  if (!morphage_test::havePeer("python:numpy")) return;
+  using morphage_test::tmpPath;
+  const RowMatrixd X = spectrumData(70, 240, 6.0, 99);
+  const RowMatrixd Y = spectrumData(9, 240, 1.0, 100);
+  morphage::io::writeNpy(tmpPath("pca_X.npy"), X);
+  morphage::io::writeNpy(tmpPath("pca_Y.npy"), Y);
+  const std::string dir = tmpPath("pca_model_dir");
+  REQUIRE(morphage_test::run(morphage_test::cli() + " pca build --quiet --samples " + tmpPath("pca_X.npy") + " --out-dir " + dir) == 0);
+  REQUIRE(morphage_test::run(morphage_test::cli() + " pca project --model " + dir + " --samples " + tmpPath("pca_Y.npy") +
+                             " --out " + tmpPath("pca_C.npy")) == 0);
+  REQUIRE(morphage_test::run(morphage_test::cli() + " pca sample --model " + dir + " --count 5 --seed 3 --out " +
+                             tmpPath("pca_S.npy")) == 0);
+  const std::string script = writePython("pca_check.py", R"(
+import numpy as np, sys
+X = np.load(sys.argv[1]); Y = np.load(sys.argv[2]); d = sys.argv[3]
+mean = np.load(d + '/mean.npy'); B = np.load(d + '/basis.npy'); sd = np.load(d + '/stddev.npy')
+C = np.load(sys.argv[4]); S = np.load(sys.argv[5])
+m = X.shape[0]
+Xc = X - X.mean(0)
+u, s, vt = np.linalg.svd(Xc, full_matrices=False)
+ref = s / np.sqrt(m)
+k = len(sd)
+assert k == m - 1, k
+assert np.abs(mean - X.mean(0)).max() <= 1e-12 * np.abs(X).max()
+rel = np.abs(sd - ref[:k]) / ref[:k]
+assert rel.max() < 1e-9, rel.max()
+# principal angles between span(B) and numpy's leading k right singular vectors
+for j in (1, k // 2, k):
+    R = B[:, :j] - vt[:j].T @ (vt[:j] @ B[:, :j])
+    assert np.linalg.norm(R, 2) < 1e-9, (j, np.linalg.norm(R, 2))
+Cref = ((Y - mean) @ B) / sd
+assert np.abs(C - Cref).max() < 1e-9 * max(1, np.abs(Cref).max())
+Cnp = ((Y - X.mean(0)) @ vt[:k].T) / ref[:k]
+# sign-free comparison with numpy's own basis
+assert np.abs(np.abs(C) - np.abs(Cnp)).max() < 1e-6 * max(1, np.abs(Cnp).max()), np.abs(np.abs(C) - np.abs(Cnp)).max()
+assert S.shape == (5, X.shape[1])
+alpha = ((S - mean) @ B) / sd
+assert np.allclose(S, mean + alpha @ (B * sd).T, atol=1e-8)
+print('ok')
+)");
+  CHECK(morphage_test::run(morphage_test::python() + " " + script + " " + tmpPath("pca_X.npy") + " " + tmpPath("pca_Y.npy") +
+                           " " + dir + " " + tmpPath("pca_C.npy") + " " + tmpPath("pca_S.npy")) == 0);
+  // Options spelled as in the issue.
+  REQUIRE(morphage_test::run(morphage_test::cli() + " pca build --quiet --samples " + tmpPath("pca_X.npy") + " --out-dir " +
+                             dir + "_k --components 7 --unbiased") == 0);
+  const Eigen::VectorXd sd7 = morphage::io::readNpyVector<double>(dir + "_k/stddev.npy");
+  const Eigen::VectorXd sdAll = morphage::io::readNpyVector<double>(dir + "/stddev.npy");
+  REQUIRE(sd7.size() == 7);
+  CHECK(sd7.isApprox(sdAll.head(7) * std::sqrt(70.0 / 69.0), 1e-12));
+  REQUIRE(morphage_test::run(morphage_test::cli() + " pca build --quiet --samples " + tmpPath("pca_X.npy") + " --out-dir " +
+                             dir + "_v --variance 0.5") == 0);
+  CHECK(morphage::io::readNpyVector<double>(dir + "_v/stddev.npy").size() < 10);
+  // Bad input gives exit code 1 and a message, not a crash.
+  CHECK(morphage_test::run(morphage_test::cli() + " pca project --model " + dir + " --samples " + tmpPath("pca_X.npy") +
+                           " --out " + tmpPath("pca_bad.npy") + " 2>/dev/null") == 0);
+  morphage::io::writeNpy(tmpPath("pca_wrong.npy"), RowMatrixd::Ones(3, 5));
+  CHECK(morphage_test::run(morphage_test::cli() + " pca project --model " + dir + " --samples " + tmpPath("pca_wrong.npy") +
+                           " --out " + tmpPath("pca_bad.npy") + " 2>/dev/null") != 0);
+}
