@@ -1,0 +1,212 @@
+// `morphage svr train|grid|predict`: nu-SVR with an RBF kernel on .npy data (one sample per row),
+// models in LIBSVM's model-file format (interchangeable with svm-train / svm-predict).
+#include <morphage/io/npy.hpp>
+#include <morphage/learn/grid_search.hpp>
+#include <morphage/learn/libsvm_format.hpp>
+#include <morphage/learn/nu_svr.hpp>
+#include <morphage/learn/svr_gradient.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "command.hpp"
+#include "progress_bar.hpp"
+
+namespace {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+struct SvrOptions {
+  std::string x, y, out, model, grad;
+  double nu = 0.5, c = 1.0, gamma = 0.0, eps = 1e-3;
+  int folds = 10;
+  std::uint64_t seed = 0;
+  std::string cRange = "-5:15:2", gammaRange = "3:-15:-2", nuList = "0.5";
+  std::string precision = "float";
+  bool quiet = false;
+};
+
+/// "start:stop:step" (log2 exponents, stop included as in LIBSVM's grid.py) or a single value.
+std::vector<double> parseRange(const std::string& s, const std::string& flag) {
+  std::vector<double> parts;
+  std::size_t pos = 0;
+  while (true) {
+    const std::size_t colon = s.find(':', pos);
+    const std::string tok = s.substr(pos, colon == std::string::npos ? std::string::npos : colon - pos);
+    char* end = nullptr;
+    const double v = std::strtod(tok.c_str(), &end);
+    if (tok.empty() || end != tok.c_str() + tok.size() || !std::isfinite(v))
+      throw morphage::InvalidArgument(flag + ": expected start:stop:step (log2 exponents), got '" + s + "'");
+    parts.push_back(v);
+    if (colon == std::string::npos) break;
+    pos = colon + 1;
+  }
+  if (parts.size() == 1) return parts;
+  if (parts.size() != 3)
+    throw morphage::InvalidArgument(flag + ": expected start:stop:step (log2 exponents), got '" + s + "'");
+  return morphage::learn::rangeInclusive(parts[0], parts[1], parts[2]);
+}
+
+std::vector<double> parseList(const std::string& s, const std::string& flag) {
+  std::vector<double> v;
+  std::size_t pos = 0;
+  while (pos <= s.size()) {
+    const std::size_t comma = s.find(',', pos);
+    const std::string tok = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    char* end = nullptr;
+    const double x = std::strtod(tok.c_str(), &end);
+    if (tok.empty() || end != tok.c_str() + tok.size())
+      throw morphage::InvalidArgument(flag + ": expected comma-separated numbers, got '" + s + "'");
+    v.push_back(x);
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return v;
+}
+
+void loadXY(const SvrOptions& o, RowMatrix& X, Eigen::VectorXd& y) {
+  X = morphage::io::readNpyMatrix<double>(o.x);
+  y = morphage::io::readNpyVector<double>(o.y);
+  if (y.size() != X.rows())
+    throw morphage::InvalidArgument(o.y + ": " + std::to_string(y.size()) + " targets for " +
+                                    std::to_string(X.rows()) + " samples in " + o.x);
+}
+
+void runTrain(const SvrOptions& o) {
+  RowMatrix X;
+  Eigen::VectorXd y;
+  loadXY(o, X, y);
+  morphage::learn::NuSVRParams p;
+  p.nu = o.nu;
+  p.C = o.c;
+  p.gamma = o.gamma;
+  p.eps = o.eps;
+  if (o.precision == "float") p = p.roundedToFloat();
+  else if (o.precision != "double")
+    throw morphage::InvalidArgument("--param-precision: expected float or double, got '" + o.precision + "'");
+  morphage::learn::NuSVRReport rep;
+  morphage_cli::ProgressBar bar("svr train", !o.quiet);
+  const auto m = morphage::learn::trainNuSVR(X, y, p, &rep, bar.callback());
+  bar.finish();
+  morphage::learn::writeLibsvmModel(o.out, m);
+  if (!o.quiet)
+    std::fprintf(stderr, "svr train: %ld iterations%s, %ld support vectors (%ld at C), rho %.10g, epsilon %.6g\n",
+                 rep.iterations, rep.converged ? "" : " (iteration limit)", rep.numSV, rep.numBoundedSV, rep.rho,
+                 rep.epsilon);
+}
+
+void runGrid(const SvrOptions& o) {
+  RowMatrix X;
+  Eigen::VectorXd y;
+  loadXY(o, X, y);
+  const auto cs = parseRange(o.cRange, "--c-range");
+  const auto gs = parseRange(o.gammaRange, "--gamma-range");
+  const auto nus = parseList(o.nuList, "--nu");
+  morphage::learn::NuSVRParams base;
+  base.eps = o.eps;
+  morphage_cli::ProgressBar bar("svr grid", !o.quiet);
+  const auto res = morphage::learn::gridSearchNuSVR(X, y, cs, gs, nus, o.folds, o.seed, base, bar.callback());
+  bar.finish();
+  nlohmann::json j;
+  j["folds"] = o.folds;
+  j["seed"] = o.seed;
+  j["samples"] = X.rows();
+  j["features"] = X.cols();
+  j["eps"] = o.eps;
+  auto cell = [](const morphage::learn::GridCell& c) {
+    return nlohmann::json{{"log2c", c.log2C},     {"log2g", c.log2Gamma},
+                          {"c", c.C},             {"gamma", c.gamma},
+                          {"nu", c.nu},           {"mse", c.mse},
+                          {"correlation", c.correlation}, {"squared_correlation", c.squaredCorrelation}};
+  };
+  j["cells"] = nlohmann::json::array();
+  for (const auto& c : res.cells) j["cells"].push_back(cell(c));
+  j["best"] = cell(res.cells[res.best]);
+  const std::string text = j.dump(2) + "\n";
+  morphage::io::writeAtomically(o.out, [&](std::ostream& s) { s << text; }, false);
+  if (!o.quiet) {
+    const auto& b = res.cells[res.best];
+    std::fprintf(stderr, "svr grid: best log2c %g log2g %g nu %g: mse %.6g, correlation %.4f\n", b.log2C, b.log2Gamma,
+                 b.nu, b.mse, b.correlation);
+  }
+}
+
+void runPredict(const SvrOptions& o) {
+  const auto m = morphage::learn::readLibsvmModel<double>(o.model);
+  const RowMatrix X = morphage::io::readNpyMatrix<double>(o.x);
+  if (X.cols() < m.dimension())
+    throw morphage::InvalidArgument(o.x + ": samples have " + std::to_string(X.cols()) + " features, the model " +
+                                    o.model + " uses " + std::to_string(m.dimension()));
+  Eigen::VectorXd v;
+  RowMatrix G;
+  if (m.numSupportVectors() == 0) {
+    v = Eigen::VectorXd::Constant(X.rows(), -m.rho);
+    G = RowMatrix::Zero(X.rows(), X.cols());
+  } else {
+    const morphage::learn::SVRGradient<double> sg(m, X.cols());
+    // Batches keep the n x nsv distance matrix small.
+    v.resize(X.rows());
+    if (!o.grad.empty()) G.resize(X.rows(), X.cols());
+    const Eigen::Index batch = 1024;
+    for (Eigen::Index s = 0; s < X.rows(); s += batch) {
+      const Eigen::Index n = std::min(batch, X.rows() - s);
+      if (o.grad.empty()) {
+        v.segment(s, n) = sg.values(X.middleRows(s, n));
+      } else {
+        RowMatrix g;
+        v.segment(s, n) = sg.valuesAndGradients(X.middleRows(s, n), g);
+        G.middleRows(s, n) = g;
+      }
+    }
+  }
+  morphage::io::writeNpy(o.out, v.data(), {std::size_t(v.size())});
+  if (!o.grad.empty()) morphage::io::writeNpy(o.grad, G);
+}
+
+void setupSvr(CLI::App& app) {
+  auto opt = std::make_shared<SvrOptions>();
+  CLI::App* svr = app.add_subcommand("svr", "nu-SVR with RBF kernel (LIBSVM-compatible models)");
+  svr->require_subcommand(1);
+
+  CLI::App* train = svr->add_subcommand("train", "train a nu-SVR (svm-train -s 4 -t 2) on X.npy, y.npy");
+  train->add_option("--x", opt->x, "samples, one per row (n x d .npy)")->required();
+  train->add_option("--y", opt->y, "targets (n .npy)")->required();
+  train->add_option("--nu", opt->nu, "nu in (0, 1]")->required();
+  train->add_option("--c", opt->c, "C > 0")->required();
+  train->add_option("--gamma", opt->gamma, "RBF gamma > 0: K = exp(-gamma |a-b|^2)")->required();
+  train->add_option("--eps", opt->eps, "stopping tolerance (LIBSVM -e)")->capture_default_str();
+  train->add_option("--out", opt->out, "model file (LIBSVM format)")->required();
+  train->add_option("--param-precision", opt->precision,
+                    "float: round nu, C, gamma, eps to float as Debian's svm-train does (identical models); "
+                    "double: use them as given")
+      ->capture_default_str();
+  train->add_flag("--quiet", opt->quiet, "no progress or summary");
+  train->callback([opt] { runTrain(*opt); });
+
+  CLI::App* grid = svr->add_subcommand("grid", "grid search over C and gamma with k-fold cross-validation");
+  grid->add_option("--x", opt->x, "samples, one per row (n x d .npy)")->required();
+  grid->add_option("--y", opt->y, "targets (n .npy)")->required();
+  grid->add_option("--folds", opt->folds, "number of folds")->capture_default_str();
+  grid->add_option("--seed", opt->seed, "seed of the fold assignment")->capture_default_str();
+  grid->add_option("--c-range", opt->cRange, "log2(C) as start:stop:step, stop included (grid.py's -log2c)")->capture_default_str();
+  grid->add_option("--gamma-range", opt->gammaRange, "log2(gamma) as start:stop:step (grid.py's -log2g)")->capture_default_str();
+  grid->add_option("--nu", opt->nuList, "nu values, comma-separated")->capture_default_str();
+  grid->add_option("--eps", opt->eps, "stopping tolerance")->capture_default_str();
+  grid->add_option("--out", opt->out, "grid.json with mse and correlation per cell")->required();
+  grid->add_flag("--quiet", opt->quiet, "no progress or summary");
+  grid->callback([opt] { runGrid(*opt); });
+
+  CLI::App* predict = svr->add_subcommand("predict", "evaluate a model (and its gradient) on X.npy");
+  predict->add_option("--model", opt->model, "LIBSVM regression model (RBF)")->required();
+  predict->add_option("--x", opt->x, "samples, one per row (n x d .npy)")->required();
+  predict->add_option("--out", opt->out, "predictions (n .npy, float64)")->required();
+  predict->add_option("--grad", opt->grad, "gradients, one row per sample (n x d .npy)");
+  predict->callback([opt] { runPredict(*opt); });
+}
+
+MORPHAGE_CLI_COMMAND(setupSvr);
+
+}  // namespace
