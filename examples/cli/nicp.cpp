@@ -1,0 +1,143 @@
+// `morphage nicp`: non-rigid ICP of a template mesh onto a scan (mesh or point cloud), keeping
+// the template's topology and UVs.
+#include <morphage/io/atomic_file.hpp>
+#include <morphage/io/mesh_io.hpp>
+#include <morphage/registration/non_rigid_icp.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "progress_bar.hpp"
+
+namespace morphage_cli {
+namespace {
+
+/// Lines `template_vertex_index x y z`; '#' starts a comment; blank lines are skipped.
+std::vector<morphage::PointLandmark> readLandmarks(const std::string& path, std::size_t numVertices) {
+  std::ifstream in(path);
+  if (!in) throw morphage::IOError(path, "cannot open landmark file");
+  std::vector<morphage::PointLandmark> out;
+  std::string line;
+  std::int64_t lineNo = 0;
+  while (std::getline(in, line)) {
+    ++lineNo;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    std::istringstream ss(line);
+    std::string first;
+    if (!(ss >> first)) continue;
+    std::istringstream fs(first);
+    long long idx = 0;
+    if (!(fs >> idx) || !fs.eof())
+      throw morphage::ParseError::atLine(path, lineNo, "expected 'template_vertex_index x y z', got '" + line + "'");
+    double x, y, z;
+    if (!(ss >> x >> y >> z))
+      throw morphage::ParseError::atLine(path, lineNo, "expected three coordinates after the vertex index");
+    std::string extra;
+    if (ss >> extra) throw morphage::ParseError::atLine(path, lineNo, "unexpected '" + extra + "' after x y z");
+    if (idx < 0 || std::size_t(idx) >= numVertices)
+      throw morphage::ParseError::atLine(path, lineNo, "vertex index " + std::to_string(idx) + " outside the template's 0.." +
+                                                           std::to_string(numVertices - 1));
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+      throw morphage::ParseError::atLine(path, lineNo, "non-finite coordinate");
+    out.push_back({idx, Eigen::Vector3d(x, y, z), 1.0});
+  }
+  return out;
+}
+
+std::vector<double> parseStiffness(const std::string& s) {
+  std::vector<double> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      const double x = std::stod(item, &used);
+      if (used != item.size()) throw std::invalid_argument(item);
+      v.push_back(x);
+    } catch (const std::exception&) {
+      throw morphage::InvalidArgument("--stiffness: '" + item + "' is not a number (expected e.g. 50,20,5,2)");
+    }
+  }
+  if (v.empty()) throw morphage::InvalidArgument("--stiffness: empty list");
+  return v;
+}
+
+void run(const std::string& templPath, const std::string& targetPath, const std::string& outPath,
+         const std::string& landmarksPath, const std::string& stiffness, const std::string& reportPath, bool quiet) {
+  const auto templ = morphage::io::readMesh<double>(templPath);
+  const auto target = morphage::io::readMesh<double>(targetPath);
+  if (templ.numFaces() == 0) throw morphage::InvalidArgument(templPath + ": the template has no triangles");
+  if (target.numVertices() == 0) throw morphage::InvalidArgument(targetPath + ": the target has no vertices");
+  morphage::NonRigidICPOptions opt;
+  opt.stiffness = parseStiffness(stiffness);
+  morphage::NonRigidICP<morphage::TriangleMesh<double>> nicp(templ, opt);
+  if (!landmarksPath.empty()) nicp.setLandmarks(readLandmarks(landmarksPath, templ.numVertices()));
+  morphage::NonRigidICPResult<double> res;
+  {
+    ProgressBar bar("nicp", !quiet);
+    res = nicp.compute(target, bar.callback());
+  }
+  morphage::TriangleMesh<double> out = templ;  // topology, UVs, texture name
+  out.vertices = res.vertices;
+  out.normals.resize(0, 3);  // stale after the deformation
+  morphage::io::writeMesh(outPath, out);
+  const auto& r = res.report;
+  if (!reportPath.empty()) {
+    nlohmann::json j;
+    j["template"] = templPath;
+    j["target"] = targetPath;
+    j["template_vertices"] = templ.numVertices();
+    j["target_vertices"] = target.numVertices();
+    j["target_is_point_cloud"] = target.numFaces() == 0;
+    j["iterations"] = r.iterations;
+    j["mean_distance"] = r.meanDistance;
+    j["converged"] = r.converged;
+    j["seconds"] = r.seconds;
+    j["analyze_seconds"] = r.analyzeSeconds;
+    nlohmann::json levels = nlohmann::json::array();
+    for (const auto& l : r.levels)
+      levels.push_back({{"stiffness", l.stiffness}, {"landmark_weight", l.landmarkWeight}, {"iterations", l.iterations},
+                        {"median_change", l.medianChange}, {"mean_distance", l.meanDistance},
+                        {"matched_fraction", l.matchedFraction}, {"converged", l.converged},
+                        {"search_seconds", l.searchSeconds}, {"factor_seconds", l.factorSeconds},
+                        {"solve_seconds", l.solveSeconds}});
+    j["levels"] = levels;
+    morphage::io::writeAtomically(reportPath, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+  }
+  if (!quiet)
+    std::fprintf(stderr, "nicp: %zu vertices onto %zu, %d iterations in %.2f s, mean distance %.4g\n", templ.numVertices(),
+                 target.numVertices(), r.iterations, r.seconds, r.meanDistance);
+}
+
+void setup(CLI::App& app) {
+  auto* c = app.add_subcommand("nicp", "Non-rigid ICP registration of a template mesh onto a scan (mesh or point cloud)");
+  auto templ = std::make_shared<std::string>();
+  auto target = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto landmarks = std::make_shared<std::string>();
+  auto stiffness = std::make_shared<std::string>("50,20,5,2,0.8,0.5,0.35,0.2");
+  auto report = std::make_shared<std::string>();
+  auto quiet = std::make_shared<bool>(false);
+  c->add_option("--template", *templ, "template mesh (.obj/.ply/.off)")->required();
+  c->add_option("--target", *target, "target mesh or point cloud (.obj/.ply/.off; zero faces = point cloud)")->required();
+  c->add_option("--out", *out, "registered template (same topology and UVs)")->required();
+  c->add_option("--landmarks", *landmarks, "lines 'template_vertex_index x y z' (target points)");
+  c->add_option("--stiffness", *stiffness, "decreasing stiffness schedule, comma separated")->capture_default_str();
+  c->add_option("--report", *report, "per-level report as JSON");
+  c->add_flag("--quiet", *quiet, "no progress bar");
+  c->callback([=] { run(*templ, *target, *out, *landmarks, *stiffness, *report, *quiet); });
+}
+
+}  // namespace
+
+MORPHAGE_CLI_COMMAND(setup);
+
+}  // namespace morphage_cli
