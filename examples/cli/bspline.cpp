@@ -1,0 +1,57 @@
+// `morphage bspline`: multilevel cubic B-spline approximation (Lee, Wolberg, Shin) of rows
+// (u, v, value) on [0, W] x [0, H], evaluated on the W x H pixel centres (index [i][j]).
+#include <morphage/io/npy.hpp>
+#include <morphage/wrinkle/bspline_scattered_approx.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "command.hpp"
+
+namespace morphage_cli {
+
+std::vector<int> parseSize(const std::string& s, std::size_t parts, const std::string& flag);  // wrinkles.cpp
+
+namespace {
+
+void run(const std::string& points, const std::string& size, int levels, int order, const std::string& out) {
+  if (order != 3) throw morphage::InvalidArgument("--order " + std::to_string(order) + ": only cubic (3) is implemented");
+  const auto sz = parseSize(size, 2, "--size");
+  const auto X = morphage::io::readNpyMatrix<double>(points);
+  if (X.cols() != 3)
+    throw morphage::InvalidArgument(points + ": expected rows (u, v, value), got " + std::to_string(X.cols()) + " columns");
+  if (X.rows() == 0) throw morphage::InvalidArgument(points + ": no points");
+  const int mn = std::min(sz[0], sz[1]);
+  // Level 0: one span along the shorter side, proportionally more along the longer (as LWS).
+  const std::array<int, 2> spans0 = {std::max(1, int(std::lround(double(sz[0]) / mn))),
+                                     std::max(1, int(std::lround(double(sz[1]) / mn)))};
+  morphage::BSplineScatteredApprox<2, 1, double> bs({0.0, 0.0}, {double(sz[0]), double(sz[1])}, spans0, levels);
+  const auto rep = bs.fit(X.leftCols(2), X.rightCols(1));
+  const std::vector<double> grid = bs.evaluateGrid({sz[0], sz[1]}, {0.5, 0.5}, {1.0, 1.0});
+  morphage::io::writeNpy(out, grid.data(), {std::size_t(sz[0]), std::size_t(sz[1])});
+  std::fprintf(stderr, "bspline: %ld points, %d levels (final lattice %dx%d spans), rms residual %.4g\n", long(X.rows()),
+               levels, rep.finalSpans[0], rep.finalSpans[1], rep.rmsPerLevel.back());
+}
+
+void setup(CLI::App& app) {
+  auto* c = app.add_subcommand("bspline", "Multilevel B-spline scattered data approximation onto a W x H grid");
+  auto points = std::make_shared<std::string>();
+  auto size = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto levels = std::make_shared<int>(1);
+  auto order = std::make_shared<int>(3);
+  c->add_option("--points", *points, "rows (u, v, value) as .npy")->required();
+  c->add_option("--size", *size, "domain and grid WxH")->required();
+  c->add_option("--levels", *levels, "number of levels (spans double per level)")->required();
+  c->add_option("--order", *order, "B-spline order (3 = cubic)")->capture_default_str();
+  c->add_option("--out", *out, "output .npy (float64, W x H)")->required();
+  c->callback([=] { run(*points, *size, *levels, *order, *out); });
+}
+
+}  // namespace
+
+MORPHAGE_CLI_COMMAND(setup);
+
+}  // namespace morphage_cli

@@ -1,0 +1,333 @@
+/// \file rejection_wrinkle_sampler.hpp
+/// Sampling wrinkle constellations (thesis 5.4, Algorithm 3, 5.4.1): rejection sampling of
+/// (u, v, phi) against the occurrence map, tracing in both directions, acceptance by the
+/// length map, deletion of probability around accepted wrinkles with widths from the distance
+/// map, the count from the count model, and ordering by mean probability (eq. 5.11).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "morphage/core/error.hpp"
+#include "morphage/core/random.hpp"
+#include "morphage/wrinkle/bezier_band.hpp"
+#include "morphage/wrinkle/count_model.hpp"
+#include "morphage/wrinkle/labeled_curves.hpp"
+#include "morphage/wrinkle/parzen_map3d.hpp"
+#include "morphage/wrinkle/wrinkle_maps.hpp"
+
+namespace morphage {
+
+/// Algorithm 3 on a learned occurrence map, distance/length maps and count model.
+///
+/// One attempt: draw x = (u, v, phi) uniformly and t uniformly in [0, max M_p); keep x when
+/// M_p(x) > t (so x follows M_p). Trace from x in both directions: at each step take the angle
+/// of largest M_p within +-maxTurn of the current heading, advance `stepLength` pixels, stop
+/// when M_p falls below t, at the texture border, or when the curve is longer than the length
+/// map allows. The traced polyline is accepted when |length - M_l(x, age)| <= lengthTolerance
+/// M_l(x, age), its fitted C1 spline stays in the texture and keeps clear of all accepted
+/// wrinkles. Then the probability along it is deleted: at points spaced 0.5 sigma apart a
+/// kernel with sigma_s = deletionScale * M_d(p) and the map's sigma_phi is subtracted, scaled so
+/// that the map drops to about zero on the curve.
+///
+/// Separation ("occupied area"): each wrinkle occupies the points within separation * M_d(p) / 2
+/// of its curve points p (the green areas of thesis Figure 5.10); occupied areas of two accepted
+/// wrinkles never overlap: for points p on one and q on the other,
+/// |p - q| >= separation * (M_d(p) + M_d(q)) / 2. This is checked exactly on the fitted splines
+/// (points at most 1 pixel apart, plus a 1 pixel margin).
+///
+/// The run stops when the requested count is reached or after maxAttempts draws (reported).
+/// When 20,000 draws in a row bring no acceptance the length tolerance widens by 25 % of its
+/// value, up to twice (crowded faces would otherwise stall below the drawn count).
+/// Results are ordered by mean probability on the unmodified map (eq. 5.11), so the first k
+/// wrinkles are the k most probable: an age progression shows a growing, stable subset.
+/// The same seed gives the same result on every platform and thread count.
+class RejectionWrinkleSampler {
+public:
+  struct Options {
+    double stepLength = 2.0;        ///< tracing step (pixels)
+    double maxTurn = 0.12;          ///< maximal direction change per step (radians)
+    int turnSamples = 3;            ///< candidate angles on each side of the heading
+    double lengthTolerance = 0.35;  ///< relative length tolerance for acceptance
+    double separation = 1.0;        ///< occupied radius = separation * M_d / 2
+    double deletionScale = 1.0;     ///< deletion kernel width = deletionScale * M_d
+    double segmentLength = 40.0;    ///< pixels per fitted cubic segment
+    long maxAttempts = 4000000;     ///< bound on seed draws per run
+    double minLength = 6.0;         ///< shortest accepted wrinkle (pixels)
+  };
+
+  /// What a run did.
+  struct Report {
+    int requested = 0, accepted = 0, userWrinkles = 0;
+    long attempts = 0;           ///< seed draws
+    long seeds = 0;              ///< draws with M_p(x) > t (traced)
+    long rejectedLength = 0, rejectedBorder = 0, rejectedOverlap = 0;
+    bool reachedCount = false;
+    double maxToleranceUsed = 0;  ///< widest relative length tolerance applied
+  };
+
+  /// One sampled (or included user) wrinkle.
+  struct Wrinkle {
+    BezierBand<double> curve;
+    double probability = 0;  ///< eq. 5.11 on the unmodified map
+    std::string region;
+    bool user = false;
+  };
+
+  struct Result {
+    std::vector<Wrinkle> wrinkles;  ///< ordered by probability, most probable first
+    Report report;
+  };
+
+  RejectionWrinkleSampler(const ParzenMap3D<float>& occurrence, const WrinkleMaps& maps, const WrinkleCountModel& count)
+      : RejectionWrinkleSampler(occurrence, maps, count, Options()) {}
+  RejectionWrinkleSampler(const ParzenMap3D<float>& occurrence, const WrinkleMaps& maps,
+                          const WrinkleCountModel& count, const Options& opt)
+      : map_(occurrence), maps_(maps), count_(count), opt_(opt) {
+    maps_.validate();
+    if (occurrence.width() != maps.width || occurrence.height() != maps.height)
+      throw InvalidArgument("RejectionWrinkleSampler: occurrence map is " + std::to_string(occurrence.width()) + "x" +
+                            std::to_string(occurrence.height()) + " but distance/length maps are " +
+                            std::to_string(maps.width) + "x" + std::to_string(maps.height));
+    if (!(opt.stepLength > 0) || !(opt.maxTurn >= 0) || opt.turnSamples < 0 || !(opt.lengthTolerance > 0) ||
+        !(opt.separation >= 0) || !(opt.deletionScale > 0) || !(opt.segmentLength > 0) || opt.maxAttempts < 1)
+      throw InvalidArgument("RejectionWrinkleSampler: options out of range");
+    maxP_ = double(map_.maximum());
+  }
+
+  const Options& options() const noexcept { return opt_; }
+
+  /// A constellation for `age`: the count drawn from the count model (seeded), user wrinkles
+  /// (labeled or detected, texture pixels) included first and counted.
+  Result sample(double age, std::uint64_t seed, const std::vector<BezierBand<double>>& user = {}) const {
+    Random rng(seed);
+    const int n = count_.draw(age, rng);
+    return run(std::max<int>(n, int(user.size())), age, rng, user);
+  }
+
+  /// Exactly `count` wrinkles (or as many as maxAttempts allows) for `age`.
+  Result sampleCount(int count, double age, std::uint64_t seed, const std::vector<BezierBand<double>>& user = {}) const {
+    if (count < 0) throw InvalidArgument("RejectionWrinkleSampler::sampleCount: count must be >= 0");
+    Random rng(seed);
+    return run(std::max<int>(count, int(user.size())), age, rng, user);
+  }
+
+  /// Successive occurrence (5.4.1): one constellation for the oldest age, and for each age
+  /// the number of its most probable wrinkles to show, round(m(age)) (at most all of them).
+  Result sampleProgression(const std::vector<double>& ages, std::uint64_t seed, std::vector<int>& shown) const {
+    if (ages.empty()) throw InvalidArgument("RejectionWrinkleSampler::sampleProgression: no ages");
+    const double maxAge = *std::max_element(ages.begin(), ages.end());
+    Result r = sample(maxAge, seed);
+    shown.clear();
+    for (double a : ages)
+      shown.push_back(std::min(int(r.wrinkles.size()), int(std::lround(count_.mean(a)))));
+    return r;
+  }
+
+  /// Mean occurrence probability along a curve (eq. 5.11), n = max(8, length) points.
+  double meanProbability(const BezierBand<double>& c) const {
+    const int n = std::max(8, int(std::ceil(c.length())));
+    double s = 0;
+    for (double t : c.resampleParameters(n)) {
+      const Eigen::Vector2d p = c.point(t);
+      s += map_.interpolate(p.x(), p.y(), c.angle(t));
+    }
+    return s / n;
+  }
+
+  /// True when the occupied areas of two curves (see class comment) do not overlap.
+  bool separated(const BezierBand<double>& a, const BezierBand<double>& b) const {
+    const auto pa = densePoints(a), pb = densePoints(b);
+    for (const auto& p : pa)
+      for (const auto& q : pb)
+        if ((p.first - q.first).norm() < opt_.separation * 0.5 * (p.second + q.second)) return false;
+    return true;
+  }
+
+private:
+  using Pt = std::pair<Eigen::Vector2d, double>;  // point, M_d there
+
+  std::vector<Pt> densePoints(const BezierBand<double>& c) const {
+    const int n = std::max(2, int(std::ceil(c.length())) + 1);  // spacing <= 1 pixel
+    std::vector<Pt> out;
+    for (const auto& p : c.resample(n)) out.push_back({p, maps_.distanceAt(p.x(), p.y())});
+    return out;
+  }
+
+  // Bucket grid of the occupied points of accepted wrinkles.
+  struct Occupancy {
+    double cell = 16;
+    int gw = 1, gh = 1;
+    double maxRadius = 0;
+    std::vector<std::vector<Pt>> buckets;
+    void init(int W, int H, double c) {
+      cell = c;
+      gw = std::max(1, int(std::ceil(W / c)) + 1);
+      gh = std::max(1, int(std::ceil(H / c)) + 1);
+      buckets.assign(std::size_t(gw) * std::size_t(gh), {});
+    }
+    int bx(double x) const { return std::clamp(int(std::floor(x / cell)), 0, gw - 1); }
+    int by(double y) const { return std::clamp(int(std::floor(y / cell)), 0, gh - 1); }
+    void add(const std::vector<Pt>& pts, double sep) {
+      for (const auto& p : pts) {
+        buckets[std::size_t(bx(p.first.x())) * std::size_t(gh) + std::size_t(by(p.first.y()))].push_back(p);
+        maxRadius = std::max(maxRadius, sep * 0.5 * p.second);
+      }
+    }
+    bool clear(const std::vector<Pt>& pts, double sep) const {
+      for (const auto& p : pts) {
+        const double reach = sep * 0.5 * p.second + maxRadius + 1.0;
+        const int x0 = bx(p.first.x() - reach), x1 = bx(p.first.x() + reach);
+        const int y0 = by(p.first.y() - reach), y1 = by(p.first.y() + reach);
+        for (int x = x0; x <= x1; ++x)
+          for (int y = y0; y <= y1; ++y)
+            for (const auto& q : buckets[std::size_t(x) * std::size_t(gh) + std::size_t(y)])
+              if ((p.first - q.first).norm() < sep * 0.5 * (p.second + q.second) + 1.0) return false;
+      }
+      return true;
+    }
+  };
+
+  static double fold(double a) { return BezierBand<double>::foldAngle(a); }
+
+  // Traces from (x, heading) until M_p < t; returns the points after x.
+  std::vector<Eigen::Vector2d> trace(const ParzenMap3D<float>& M, Eigen::Vector2d x, double heading, double t,
+                                     double maxLen) const {
+    std::vector<Eigen::Vector2d> pts;
+    const double W = map_.width(), H = map_.height();
+    double len = 0;
+    const int K = opt_.turnSamples;
+    while (len <= maxLen) {
+      double best = -1, bestH = heading;
+      for (int k = -K; k <= K; ++k) {
+        const double h = heading + (K ? opt_.maxTurn * k / K : 0.0);
+        const double p = M.interpolate(x.x(), x.y(), fold(h));
+        if (p > best + 1e-300) {  // first maximum wins: ties resolve the same everywhere
+          best = p;
+          bestH = h;
+        }
+      }
+      heading = bestH;
+      x += opt_.stepLength * Eigen::Vector2d(std::cos(heading), std::sin(heading));
+      if (x.x() < 0 || x.y() < 0 || x.x() > W || x.y() > H) break;
+      if (M.interpolate(x.x(), x.y(), fold(heading)) < t) break;
+      pts.push_back(x);
+      len += opt_.stepLength;
+    }
+    return pts;
+  }
+
+  void deleteAlong(ParzenMap3D<float>& M, const BezierBand<double>& c) const {
+    const double L = c.length();
+    double s = 0;
+    while (s <= L + 1e-9) {
+      const double t = c.parameterAtLength(s);
+      const Eigen::Vector2d p = c.point(t);
+      const double phi = c.angle(t);
+      const double sigma = std::max(1.0, opt_.deletionScale * maps_.distanceAt(p.x(), p.y()));
+      const double spacing = 0.5 * sigma;
+      // Kernels every `spacing` along a line sum to peak * sigma sqrt(2 pi) / spacing; scale the
+      // peak so the sum equals the local density (times a safety factor of 1.5).
+      const double local = M.interpolate(p.x(), p.y(), phi);
+      const double amp = 1.5 * local * spacing / (sigma * 2.5066282746310002);
+      if (amp > 0) M.subtractKernel(p.x(), p.y(), phi, sigma, map_.sigmaPhi(), amp);
+      s += spacing;
+    }
+  }
+
+  Result run(int count, double age, Random& rng, const std::vector<BezierBand<double>>& user) const {
+    Result res;
+    Report& rep = res.report;
+    rep.requested = count;
+    ParzenMap3D<float> M = map_;  // probability deleted per run
+    const double pi = 3.14159265358979323846;
+    const double W = map_.width(), H = map_.height();
+    double maxD = 1;
+    for (float d : maps_.distance) maxD = std::max(maxD, double(d));
+    Occupancy occ;
+    occ.init(map_.width(), map_.height(), std::max(4.0, opt_.separation * maxD));
+    auto accept = [&](const BezierBand<double>& c, bool isUser) {
+      Wrinkle w;
+      w.curve = c;
+      w.probability = meanProbability(c);
+      const Eigen::Vector2d mid = c.point(0.5 * c.segments());
+      w.region = maps_.regionAt(mid.x(), mid.y());
+      w.user = isUser;
+      occ.add(densePoints(c), opt_.separation);
+      deleteAlong(M, c);
+      res.wrinkles.push_back(std::move(w));
+    };
+    for (const auto& u : user) {
+      accept(u, true);
+      ++rep.userWrinkles;
+    }
+    if (maxP_ <= 0) {
+      rep.reachedCount = int(res.wrinkles.size()) >= count;
+      rep.accepted = int(res.wrinkles.size());
+      return res;
+    }
+    long dry = 0;  // draws since the last acceptance
+    while (int(res.wrinkles.size()) < count && rep.attempts < opt_.maxAttempts) {
+      ++rep.attempts;
+      ++dry;
+      const double t = rng.uniform() * maxP_;
+      const double u = rng.uniform() * W, v = rng.uniform() * H, phi = rng.uniform() * pi;
+      if (!(M.interpolate(u, v, phi) > t)) continue;
+      ++rep.seeds;
+      const double target = maps_.lengthAt(u, v, age);
+      // When acceptances dry up (a crowded face), the length tolerance widens in steps of 25 %
+      // per 20,000 fruitless draws, up to twice its value (reported as maxToleranceUsed).
+      const double tol = opt_.lengthTolerance * std::min(2.0, 1.0 + 0.25 * double(dry / 20000));
+      rep.maxToleranceUsed = std::max(rep.maxToleranceUsed, tol);
+      const double maxLen = target * (1 + tol) + opt_.stepLength;
+      const Eigen::Vector2d x(u, v);
+      std::vector<Eigen::Vector2d> right = trace(M, x, phi, t, maxLen);
+      double lenR = double(right.size()) * opt_.stepLength;
+      std::vector<Eigen::Vector2d> left = trace(M, x, phi + pi, t, std::max(0.0, maxLen - lenR));
+      const double len = lenR + double(left.size()) * opt_.stepLength;
+      if (std::abs(len - target) > tol * target || len < opt_.minLength) {
+        ++rep.rejectedLength;
+        continue;
+      }
+      BezierBand<double>::Points poly;
+      for (auto it = left.rbegin(); it != left.rend(); ++it) poly.push_back(*it);
+      poly.push_back(x);
+      for (const auto& p : right) poly.push_back(p);
+      const int segs = std::clamp(int(std::lround(len / opt_.segmentLength)), 1, std::max(1, int(poly.size() - 1) / 3));
+      const BezierBand<double> c = BezierBand<double>::fitPolyline(poly, segs);
+      const auto dense = densePoints(c);
+      bool inside = true;
+      for (const auto& p : dense)
+        if (p.first.x() < 0 || p.first.y() < 0 || p.first.x() > W || p.first.y() > H) inside = false;
+      if (!inside) {
+        ++rep.rejectedBorder;
+        continue;
+      }
+      if (!occ.clear(dense, opt_.separation)) {
+        ++rep.rejectedOverlap;
+        continue;
+      }
+      accept(c, false);
+      dry = 0;
+    }
+    rep.accepted = int(res.wrinkles.size()) - rep.userWrinkles;
+    rep.reachedCount = int(res.wrinkles.size()) >= count;
+    std::stable_sort(res.wrinkles.begin(), res.wrinkles.end(),
+                     [](const Wrinkle& a, const Wrinkle& b) { return a.probability > b.probability; });
+    return res;
+  }
+
+  ParzenMap3D<float> map_;  // copies: a sampler never dangles on temporaries
+  WrinkleMaps maps_;
+  WrinkleCountModel count_;
+  Options opt_;
+  double maxP_ = 0;
+};
+
+}  // namespace morphage

@@ -1,0 +1,142 @@
+// The `morphage parzen`, `bspline` and `wrinkles train|sample` commands, driven as users do,
+// checked against independent numpy references.
+#include <morphage/core/random.hpp>
+#include <morphage/io/npy.hpp>
+#include <morphage/wrinkle/synthetic_curves.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "support/test_support.hpp"
+
+using namespace morphage;
+using morphage_test::cli;
+using morphage_test::python;
+using morphage_test::run;
+using morphage_test::tmpPath;
+
+static void writeCurves(const std::string& path, const LabeledCurveSet& set) {
+  std::ofstream o(path);
+  o.precision(17);
+  o << "{\"texture_size\": [" << set.width << ", " << set.height << "], \"faces\": [";
+  for (std::size_t f = 0; f < set.faces.size(); ++f) {
+    o << (f ? "," : "") << "{\"age\": " << set.faces[f].age << ", \"wrinkles\": [";
+    for (std::size_t w = 0; w < set.faces[f].wrinkles.size(); ++w) {
+      const auto& lw = set.faces[f].wrinkles[w];
+      o << (w ? "," : "") << "{\"region\": \"" << lw.region << "\", \"control_points\": [";
+      for (std::size_t k = 0; k < lw.controlPoints.size(); ++k)
+        o << (k ? "," : "") << "[" << lw.controlPoints[k].x() << ", " << lw.controlPoints[k].y() << "]";
+      o << "]}";
+    }
+    o << "]}";
+  }
+  o << "]}\n";
+}
+
+TEST_CASE("parzen --points equals the formula evaluated by numpy", "[wrinkle][cli]") {
+  if (!morphage_test::havePeer("python:numpy")) return;
+  Random rng(31);
+  const int n = 300;
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> X(n, 3);
+  for (int i = 0; i < n; ++i) X.row(i) << rng.uniform(5, 55), rng.uniform(5, 35), rng.uniform(0, 3.14159);
+  const std::string xp = tmpPath("wr_points.npy"), out = tmpPath("wr_parzen.npy"), outx = tmpPath("wr_parzen_exact.npy");
+  io::writeNpy(xp, X);
+  REQUIRE(run(cli() + " parzen --points " + xp + " --size 60x40x12 --sigma-s 3 --sigma-phi 1.5 --out " + out) == 0);
+  REQUIRE(run(cli() + " parzen --points " + xp + " --size 60x40x12 --sigma-s 3 --sigma-phi 1.5 --exact --out " + outx) == 0);
+  // numpy: the formula, term by term, at every cell; prints max |fast - ref| / max ref
+  const std::string py = tmpPath("wr_parzen_ref.py");
+  {
+    std::ofstream o(py);
+    o << "import numpy as np, sys\n"
+         "X = np.load(sys.argv[1]); P = np.load(sys.argv[2]); E = np.load(sys.argv[3])\n"
+         "W, H, A = 60, 40, 12; ss = 3.0; sp = 1.5 * np.pi / A\n"
+         "assert P.shape == (W, H, A) and P.dtype == np.float32\n"
+         "u = np.arange(W) + 0.5; v = np.arange(H) + 0.5; ph = (np.arange(A) + 0.5) * np.pi / A\n"
+         "g = lambda x, s: np.exp(-x * x / (2 * s * s)) / (s * np.sqrt(2 * np.pi))\n"
+         "ref = np.zeros((W, H, A))\n"
+         "for (a, b, c) in X:\n"
+         "  for (su, sv, sph) in ((a, b, c), (W - a, b, np.pi - c)):\n"
+         "    gp = sum(g(ph - sph + k * np.pi, sp) for k in range(-3, 4))\n"
+         "    ref += g(u - su, ss)[:, None, None] * g(v - sv, ss)[None, :, None] * gp[None, None, :]\n"
+         "ref /= 2 * len(X)\n"
+         "print(np.abs(P - ref).max() / ref.max(), np.abs(E - ref).max() / ref.max())\n";
+  }
+  const std::string res = tmpPath("wr_parzen_ref.txt");
+  REQUIRE(run("\"" + python() + "\" " + py + " " + xp + " " + out + " " + outx + " > " + res) == 0);
+  std::ifstream in(res);
+  double fastErr = 1, exactErr = 1;
+  in >> fastErr >> exactErr;
+  INFO("fast " << fastErr << " exact " << exactErr);
+  REQUIRE(fastErr < 1e-3);
+  REQUIRE(exactErr < 1e-5);
+}
+
+TEST_CASE("bspline command fits a smooth function on [0, W] x [0, H]", "[wrinkle][cli]") {
+  Random rng(3);
+  const int n = 20000, W = 64, H = 48;
+  auto f = [](double x, double y) { return std::sin(x / 9.0) + 0.3 * std::cos(y / 7.0); };
+  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> X(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const double x = W * rng.uniform(), y = H * rng.uniform();
+    X.row(i) << x, y, f(x, y);
+  }
+  X.row(0) << W, H, f(W, H);  // exactly on the corner
+  X.row(1) << 0, H, f(0, H);
+  const std::string xp = tmpPath("wr_bs_points.npy"), out = tmpPath("wr_bs.npy");
+  io::writeNpy(xp, X);
+  REQUIRE(run(cli() + " bspline --points " + xp + " --size 64x48 --levels 6 --order 3 --out " + out) == 0);
+  const auto M = io::readNpyMatrix<double>(out);
+  REQUIRE(M.rows() == W);
+  REQUIRE(M.cols() == H);
+  double worst = 0, se = 0;
+  for (int i = 0; i < W; ++i)
+    for (int j = 0; j < H; ++j) {
+      const double e = M(i, j) - f(i + 0.5, j + 0.5);
+      se += e * e;
+      if (i >= 4 && j >= 4 && i < W - 4 && j < H - 4) worst = std::max(worst, std::abs(e));  // LWS is weakest at corners
+    }
+  REQUIRE(std::sqrt(se / (W * H)) < 0.02);
+  REQUIRE(worst < 0.03);
+  REQUIRE(run(cli() + " bspline --points " + xp + " --size 64x48 --levels 5 --order 2 --out " + out + " 2>/dev/null") == 1 * 256);
+}
+
+TEST_CASE("wrinkles train writes the model directory; sample is repeatable", "[wrinkle][cli]") {
+  SyntheticCurveGenerator::Options o;
+  o.width = 128;
+  o.height = 128;
+  const auto set = SyntheticCurveGenerator(o).population(120, 20, 85, 11);
+  const std::string cj = tmpPath("wr_curves.json"), dir = tmpPath("wr_model");
+  writeCurves(cj, set);
+  REQUIRE(run(cli() + " wrinkles train --curves " + cj + " --size 128x128x12 --sigma-s 3 --sigma-phi 1 --out " + dir +
+              " 2>/dev/null") == 0);
+  for (const char* f : {"occurrence.npy", "distance.npy", "length.npy", "count_model.json", "meta.json"})
+    REQUIRE(morphage_test::fileExists(dir + "/" + f));
+  const auto occ = io::readNpy(dir + "/occurrence.npy");
+  REQUIRE(occ.shape == std::vector<std::size_t>{128, 128, 12});
+  REQUIRE(occ.type == io::NpyType::Float32);
+  REQUIRE(io::readNpy(dir + "/distance.npy").shape == std::vector<std::size_t>{128, 128});
+  // parzen --curves gives the same occurrence map as train
+  const std::string pz = tmpPath("wr_parzen_curves.npy");
+  REQUIRE(run(cli() + " parzen --curves " + cj + " --points-per-curve 50 --size 128x128x12 --sigma-s 3 --sigma-phi 1 --out " +
+              pz + " 2>/dev/null") == 0);
+  REQUIRE(io::readNpy(pz).toVector<float>() == occ.toVector<float>());
+  const std::string s1 = tmpPath("wr_s1.json"), s2 = tmpPath("wr_s2.json"), png = tmpPath("wr_s1.png");
+  REQUIRE(run(cli() + " wrinkles sample --model " + dir + " --age 70 --seed 5 --out " + s1 + " --png " + png) == 0);
+  REQUIRE(run(cli() + " wrinkles sample --model " + dir + " --age 70 --seed 5 --out " + s2) == 0);
+  std::ifstream a(s1), b(s2);
+  std::stringstream sa, sb;
+  sa << a.rdbuf();
+  sb << b.rdbuf();
+  REQUIRE(sa.str() == sb.str());
+  REQUIRE(sa.str().find("\"probability\"") != std::string::npos);
+  REQUIRE(sa.str().find("\"texture_size\"") != std::string::npos);
+  REQUIRE(morphage_test::fileExists(png));
+  // malformed input: exit code 1 with a message
+  const std::string bad = tmpPath("wr_bad.json");
+  std::ofstream(bad) << "{\"texture_size\": [10, 10], \"faces\": [{\"age\": 3, \"wrinkles\": [{\"control_points\": [[1,2],[3,4]]}]}]}";
+  REQUIRE(run(cli() + " wrinkles train --curves " + bad + " --size 10x10x4 --sigma-s 2 --sigma-phi 1 --out " + dir +
+              "_bad 2>/dev/null") == 1 * 256);
+  REQUIRE(run(cli() + " wrinkles train --curves " + cj + " --size 64x128x12 --sigma-s 3 --sigma-phi 1 --out " + dir +
+              "_bad 2>/dev/null") == 1 * 256);
+}
