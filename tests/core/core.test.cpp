@@ -94,5 +94,5 @@ TEST_CASE("error hierarchy carries positions", "[core][error]") {
   }
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(2, 2);
   m(1, 0) = std::nan("");
-  CHECK_THROWS_WITH(detail::requireFinite(m, "samples"), Catch::Contains("(1, 0)"));
+  CHECK_THROWS_WITH(::morphage::detail::requireFinite(m, "samples"), Catch::Contains("(1, 0)"));
 }

@@ -72,9 +72,9 @@ template <class Scalar, class F>
 LBFGSReport minimizeLBFGS(F&& f, Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& x, const LBFGSOptions& opt = {},
                           const ProgressCallback& progress = {}) {
   using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
-  detail::require(opt.memory >= 1, "minimizeLBFGS: memory must be >= 1");
-  detail::require(opt.c1 > 0 && opt.c1 < opt.c2 && opt.c2 < 1, "minimizeLBFGS: need 0 < c1 < c2 < 1");
-  detail::requireFinite(x, "minimizeLBFGS: start point");
+  ::morphage::detail::require(opt.memory >= 1, "minimizeLBFGS: memory must be >= 1");
+  ::morphage::detail::require(opt.c1 > 0 && opt.c1 < opt.c2 && opt.c2 < 1, "minimizeLBFGS: need 0 < c1 < c2 < 1");
+  ::morphage::detail::requireFinite(x, "minimizeLBFGS: start point");
   LBFGSReport rep;
   const Eigen::Index n = x.size();
   Vector g(n), gNew(n), xNew(n), d(n);

@@ -48,14 +48,14 @@ LevenbergMarquardtReport minimizeLevenbergMarquardt(F&& f, Eigen::Matrix<Scalar,
                                                     const ProgressCallback& progress = {}) {
   using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
   using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
-  detail::requireFinite(x, "minimizeLevenbergMarquardt: start point");
+  ::morphage::detail::requireFinite(x, "minimizeLevenbergMarquardt: start point");
   LevenbergMarquardtReport rep;
   const Eigen::Index n = x.size();
   Vector r, rNew;
   Matrix J, JNew;
   f(x, r, J);
   rep.evaluations = 1;
-  detail::require(J.rows() == r.size() && J.cols() == n,
+  ::morphage::detail::require(J.rows() == r.size() && J.cols() == n,
                   "minimizeLevenbergMarquardt: Jacobian is " + std::to_string(J.rows()) + " x " +
                       std::to_string(J.cols()) + ", expected " + std::to_string(r.size()) + " x " + std::to_string(n));
   if (!r.allFinite() || !J.allFinite()) throw NumericalError("minimizeLevenbergMarquardt: residuals not finite at the start");

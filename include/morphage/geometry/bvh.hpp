@@ -76,7 +76,7 @@ public:
 
   /// Builds from #V by 3 positions and #F by 3 indices (validated).
   BVH(const PointMatrix<S>& V, const TriangleMatrix& F, const BVHOptions& options = {}) {
-    detail::requireFinite(V, "BVH vertices");
+    ::morphage::detail::requireFinite(V, "BVH vertices");
     for (Eigen::Index f = 0; f < F.rows(); ++f)
       for (int k = 0; k < 3; ++k)
         if (F(f, k) < 0 || F(f, k) >= V.rows())

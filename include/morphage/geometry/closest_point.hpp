@@ -70,7 +70,7 @@ public:
   ClosestPointQuery(const PointMatrix<S>& V, const TriangleMatrix& F, int cloudNormalNeighbours = 16)
       : V_(V), F_(F) {
     if (V_.rows() == 0) throw InvalidArgument("ClosestPointQuery: the target has no vertices");
-    detail::requireFinite(V_, "ClosestPointQuery target vertices");
+    ::morphage::detail::requireFinite(V_, "ClosestPointQuery target vertices");
     for (Eigen::Index f = 0; f < F_.rows(); ++f)
       for (int k = 0; k < 3; ++k)
         if (F_(f, k) < 0 || F_(f, k) >= V_.rows())
@@ -345,7 +345,7 @@ std::vector<ClosestPoint<mesh_scalar_t<M>>> closestPoints(const M& target, const
   using S = mesh_scalar_t<M>;
   const PointMatrix<S> V = detail::validatedVertices(target, "closestPoints target");
   const TriangleMatrix F = detail::validatedFaces(target, std::size_t(V.rows()), "closestPoints target");
-  detail::requireFinite(P, "closestPoints queries");
+  ::morphage::detail::requireFinite(P, "closestPoints queries");
   ClosestPointQuery<S> q(V, F);
   std::vector<ClosestPoint<S>> out(std::size_t(P.rows()));
   parallel_for<Eigen::Index>(0, P.rows(), [&](Eigen::Index i) { out[std::size_t(i)] = q.closest(P.row(i).transpose()); },

@@ -44,7 +44,7 @@ struct TriangleMesh {
   /// Throws InvalidArgument when an index is out of range, an attribute has the wrong row count
   /// or a coordinate is not finite. Readers call it; so should code that builds meshes by hand.
   void validate(const std::string& what = "TriangleMesh") const {
-    detail::requireFinite(vertices, what + " vertices");
+    ::morphage::detail::requireFinite(vertices, what + " vertices");
     const Index nv = Index(vertices.rows());
     for (Eigen::Index f = 0; f < faces.rows(); ++f)
       for (int k = 0; k < 3; ++k)

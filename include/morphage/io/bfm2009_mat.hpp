@@ -90,7 +90,7 @@ inline Eigen::MatrixXd readMatrix(mat_t* f, const char* name, const std::string&
     case MAT_T_UINT64: copy(std::uint64_t()); break;
     default: throw ParseError(path, -1, -1, std::string("'") + name + "' has an unsupported element type");
   }
-  detail::requireFinite(M, path + " " + name);
+  ::morphage::detail::requireFinite(M, path + " " + name);
   return M;
 }
 

@@ -233,7 +233,7 @@ Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> readNpyMatrix(
   Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> M(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
   const std::vector<T> v = a.toVector<T>();
   if (!v.empty()) std::memcpy(M.data(), v.data(), v.size() * sizeof(T));
-  if (std::is_floating_point<T>::value) detail::requireFinite(M, path);
+  if (std::is_floating_point<T>::value) ::morphage::detail::requireFinite(M, path);
   return M;
 }
 
@@ -246,7 +246,7 @@ Eigen::Matrix<T, Eigen::Dynamic, 1> readNpyVector(const std::string& path) {
   const std::vector<T> v = a.toVector<T>();
   Eigen::Matrix<T, Eigen::Dynamic, 1> out(Eigen::Index(v.size()));
   for (std::size_t i = 0; i < v.size(); ++i) out[Eigen::Index(i)] = v[i];
-  if (std::is_floating_point<T>::value) detail::requireFinite(out, path);
+  if (std::is_floating_point<T>::value) ::morphage::detail::requireFinite(out, path);
   return out;
 }
 

@@ -91,7 +91,7 @@ inline bool parseNodes(const std::string& s, std::size_t pos, std::vector<long>&
 template <class Scalar>
 std::string formatLibsvmModel(const SVRModel<Scalar>& m) {
   m.validate("formatLibsvmModel");
-  detail::require(m.svmType == "nu_svr" || m.svmType == "epsilon_svr",
+  ::morphage::detail::require(m.svmType == "nu_svr" || m.svmType == "epsilon_svr",
                   "formatLibsvmModel: svm_type must be nu_svr or epsilon_svr, got " + m.svmType);
   std::string o = "svm_type " + m.svmType + "\nkernel_type rbf\ngamma " + detail_libsvm::fmt17(double(m.gamma)) +
                   "\nnr_class 2\ntotal_sv " + std::to_string(m.sv.rows()) + "\nrho " + detail_libsvm::fmt17(double(m.rho)) +
@@ -218,7 +218,7 @@ SVRModel<Scalar> readLibsvmModel(const std::string& path) {
 /// omitted: the input format of svm-train and svm-predict.
 template <class DX, class DY>
 void writeLibsvmData(const std::string& path, const Eigen::MatrixBase<DX>& X, const Eigen::MatrixBase<DY>& y) {
-  detail::require(X.rows() == y.size(), "writeLibsvmData: " + std::to_string(X.rows()) + " samples but " +
+  ::morphage::detail::require(X.rows() == y.size(), "writeLibsvmData: " + std::to_string(X.rows()) + " samples but " +
                                             std::to_string(y.size()) + " targets");
   io::writeAtomically(
       path,

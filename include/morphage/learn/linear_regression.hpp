@@ -26,15 +26,15 @@ public:
   /// Fits on samples X (rows, n x d) and targets y (n) with ridge weight lambda >= 0.
   template <class DX, class DY>
   static LinearRegression fit(const Eigen::MatrixBase<DX>& X, const Eigen::MatrixBase<DY>& y, Scalar lambda = Scalar(0)) {
-    detail::require(X.rows() == y.size(), "LinearRegression::fit: X has " + std::to_string(X.rows()) +
+    ::morphage::detail::require(X.rows() == y.size(), "LinearRegression::fit: X has " + std::to_string(X.rows()) +
                                               " rows but y has " + std::to_string(y.size()) + " values");
-    detail::require(X.rows() >= 2, "LinearRegression::fit: need at least 2 samples");
-    detail::require(lambda >= Scalar(0), "LinearRegression::fit: lambda must be >= 0");
+    ::morphage::detail::require(X.rows() >= 2, "LinearRegression::fit: need at least 2 samples");
+    ::morphage::detail::require(lambda >= Scalar(0), "LinearRegression::fit: lambda must be >= 0");
     using M = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
     const M Xs = X.template cast<Scalar>();
     const Vector ys = y.template cast<Scalar>();
-    detail::requireFinite(Xs, "LinearRegression::fit: X");
-    detail::requireFinite(ys, "LinearRegression::fit: y");
+    ::morphage::detail::requireFinite(Xs, "LinearRegression::fit: X");
+    ::morphage::detail::requireFinite(ys, "LinearRegression::fit: y");
     // Centring removes the offset from the normal equations.
     const Eigen::Matrix<Scalar, 1, Eigen::Dynamic> mx = Xs.colwise().mean();
     const Scalar my = ys.mean();
@@ -47,7 +47,7 @@ public:
       throw NumericalError("LinearRegression::fit: normal equations are singular; use lambda > 0");
     LinearRegression r;
     r.weights = ldlt.solve(rhs);
-    detail::require(r.weights.allFinite(), "LinearRegression::fit: singular normal equations; use lambda > 0");
+    ::morphage::detail::require(r.weights.allFinite(), "LinearRegression::fit: singular normal equations; use lambda > 0");
     r.bias = my - mx.dot(r.weights);
     return r;
   }
@@ -55,7 +55,7 @@ public:
   /// a(c).
   template <class Derived>
   Scalar predict(const Eigen::MatrixBase<Derived>& c) const {
-    detail::require(c.size() == weights.size(), "LinearRegression::predict: input has " + std::to_string(c.size()) +
+    ::morphage::detail::require(c.size() == weights.size(), "LinearRegression::predict: input has " + std::to_string(c.size()) +
                                                     " entries, expected " + std::to_string(weights.size()));
     return weights.dot(c.template cast<Scalar>()) + bias;
   }

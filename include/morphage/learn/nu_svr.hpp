@@ -418,20 +418,20 @@ template <class DX, class DY>
 SVRModel<double> trainNuSVR(const Eigen::MatrixBase<DX>& X, const Eigen::MatrixBase<DY>& y, NuSVRParams params,
                             NuSVRReport* report = nullptr, const ProgressCallback& progress = {}) {
   const Eigen::Index l = X.rows(), d = X.cols();
-  detail::require(l >= 2, "trainNuSVR: need at least 2 samples, got " + std::to_string(l));
-  detail::require(y.size() == l, "trainNuSVR: X has " + std::to_string(l) + " rows but y has " +
+  ::morphage::detail::require(l >= 2, "trainNuSVR: need at least 2 samples, got " + std::to_string(l));
+  ::morphage::detail::require(y.size() == l, "trainNuSVR: X has " + std::to_string(l) + " rows but y has " +
                                      std::to_string(y.size()) + " values");
-  detail::require(d >= 1, "trainNuSVR: X has no columns");
-  detail::require(l < Eigen::Index(std::numeric_limits<int>::max() / 4), "trainNuSVR: too many samples");
-  detail::require(params.nu > 0 && params.nu <= 1, "trainNuSVR: nu must be in (0, 1], got " + std::to_string(params.nu));
-  detail::require(params.C > 0 && std::isfinite(params.C), "trainNuSVR: C must be positive, got " + std::to_string(params.C));
-  detail::require(params.eps > 0 && std::isfinite(params.eps), "trainNuSVR: eps must be positive, got " + std::to_string(params.eps));
-  detail::require(std::isfinite(params.gamma), "trainNuSVR: gamma must be finite");
-  detail::require(params.cacheMB > 0, "trainNuSVR: cacheMB must be positive");
+  ::morphage::detail::require(d >= 1, "trainNuSVR: X has no columns");
+  ::morphage::detail::require(l < Eigen::Index(std::numeric_limits<int>::max() / 4), "trainNuSVR: too many samples");
+  ::morphage::detail::require(params.nu > 0 && params.nu <= 1, "trainNuSVR: nu must be in (0, 1], got " + std::to_string(params.nu));
+  ::morphage::detail::require(params.C > 0 && std::isfinite(params.C), "trainNuSVR: C must be positive, got " + std::to_string(params.C));
+  ::morphage::detail::require(params.eps > 0 && std::isfinite(params.eps), "trainNuSVR: eps must be positive, got " + std::to_string(params.eps));
+  ::morphage::detail::require(std::isfinite(params.gamma), "trainNuSVR: gamma must be finite");
+  ::morphage::detail::require(params.cacheMB > 0, "trainNuSVR: cacheMB must be positive");
   RBFKernelColumns::RowMatrix Xd = X.template cast<double>();
   const Eigen::VectorXd yd = y.template cast<double>();
-  detail::requireFinite(Xd, "trainNuSVR: X");
-  detail::requireFinite(yd, "trainNuSVR: y");
+  ::morphage::detail::requireFinite(Xd, "trainNuSVR: X");
+  ::morphage::detail::requireFinite(yd, "trainNuSVR: y");
   const double gamma = params.gamma > 0 ? params.gamma : 1.0 / double(d);
 
   reportProgress(progress, "kernel matrix", 0, 1);

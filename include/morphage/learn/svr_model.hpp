@@ -38,13 +38,13 @@ public:
 
   /// Checks internal consistency; throws InvalidArgument naming the problem.
   void validate(const std::string& where = "SVRModel") const {
-    detail::require(coef.size() == sv.rows(), where + ": " + std::to_string(coef.size()) +
+    ::morphage::detail::require(coef.size() == sv.rows(), where + ": " + std::to_string(coef.size()) +
                                                   " coefficients for " + std::to_string(sv.rows()) +
                                                   " support vectors");
-    detail::require(gamma > Scalar(0), where + ": gamma must be positive, got " + std::to_string(double(gamma)));
-    detail::requireFinite(sv, where + ": support vectors");
-    detail::requireFinite(coef, where + ": coefficients");
-    detail::require(std::isfinite(double(rho)), where + ": rho is not finite");
+    ::morphage::detail::require(gamma > Scalar(0), where + ": gamma must be positive, got " + std::to_string(double(gamma)));
+    ::morphage::detail::requireFinite(sv, where + ": support vectors");
+    ::morphage::detail::requireFinite(coef, where + ": coefficients");
+    ::morphage::detail::require(std::isfinite(double(rho)), where + ": rho is not finite");
   }
 
   /// Decision value for one sample x (length >= dimension()).

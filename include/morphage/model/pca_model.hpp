@@ -145,7 +145,7 @@ public:
   /// Isotropic noise variance of the probabilistic PCA model (0 when none).
   Scalar noiseVariance() const noexcept { return noiseVariance_; }
   void setNoiseVariance(Scalar v) {
-    detail::require(std::isfinite(double(v)) && v >= Scalar(0), "PCAModel::setNoiseVariance: must be finite and >= 0");
+    ::morphage::detail::require(std::isfinite(double(v)) && v >= Scalar(0), "PCAModel::setNoiseVariance: must be finite and >= 0");
     noiseVariance_ = v;
   }
   bool isOrthonormal() const noexcept { return orthonormal_; }
@@ -170,7 +170,7 @@ public:
     if (v.size() != dimension())
       throw InvalidArgument("PCAModel::coefficients: vector has " + std::to_string(v.size()) +
                             " entries, expected " + std::to_string(dimension()));
-    detail::requireFinite(v, "PCAModel::coefficients input");
+    ::morphage::detail::requireFinite(v, "PCAModel::coefficients input");
     const Vector d = v.template cast<Scalar>() - mean_;
     if (orthonormal_) return (basis_.transpose() * d).cwiseQuotient(stddev_);
     return leastSquares(d);
@@ -183,7 +183,7 @@ public:
     if (Y.cols() != dimension())
       throw InvalidArgument("PCAModel::coefficientsOfRows: samples have " + std::to_string(Y.cols()) +
                             " columns, expected " + std::to_string(dimension()));
-    detail::requireFinite(Y, "PCAModel::coefficientsOfRows input");
+    ::morphage::detail::requireFinite(Y, "PCAModel::coefficientsOfRows input");
     RowMatrix C(Y.rows(), numComponents());
     if (!orthonormal_) {
       for (Index r = 0; r < Y.rows(); ++r)
@@ -204,7 +204,7 @@ public:
     if (alpha.size() != numComponents())
       throw InvalidArgument("PCAModel::instance: " + std::to_string(alpha.size()) + " coefficients, expected " +
                             std::to_string(numComponents()));
-    detail::requireFinite(alpha, "PCAModel::instance coefficients");
+    ::morphage::detail::requireFinite(alpha, "PCAModel::instance coefficients");
     return mean_ + basis_ * (stddev_.cwiseProduct(alpha.template cast<Scalar>()));
   }
   /// Alias of instance() with the thesis's word.
@@ -254,7 +254,7 @@ public:
   /// orthonormal; its coefficients() solve a least-squares problem in the full model's alpha.
   PCAModel restrictToVertices(const std::vector<Index>& vertices, int dim = 3) const {
     requireBuilt("restrictToVertices");
-    detail::require(dim > 0 && dimension() % dim == 0,
+    ::morphage::detail::require(dim > 0 && dimension() % dim == 0,
                     "PCAModel::restrictToVertices: dimension " + std::to_string(dimension()) +
                         " is not a multiple of " + std::to_string(dim));
     const Index nv = dimension() / dim;
@@ -281,7 +281,7 @@ public:
   /// The first k components (k <= numComponents()); the discarded variance moves into
   /// totalVariance bookkeeping only (noise variance unchanged).
   PCAModel truncated(Index k) const {
-    detail::require(k >= 0 && k <= numComponents(), "PCAModel::truncated: k = " + std::to_string(k) +
+    ::morphage::detail::require(k >= 0 && k <= numComponents(), "PCAModel::truncated: k = " + std::to_string(k) +
                                                         " outside [0, " + std::to_string(numComponents()) + "]");
     PCAModel r = *this;
     r.basis_ = basis_.leftCols(k);
@@ -318,9 +318,9 @@ private:
     if (basis_.cols() != stddev_.size())
       throw InvalidArgument(w + ": basis has " + std::to_string(basis_.cols()) + " columns, stddev has " +
                             std::to_string(stddev_.size()) + " entries");
-    detail::requireFinite(mean_, w + " mean");
-    detail::requireFinite(basis_, w + " basis");
-    detail::requireFinite(stddev_, w + " stddev");
+    ::morphage::detail::requireFinite(mean_, w + " mean");
+    ::morphage::detail::requireFinite(basis_, w + " basis");
+    ::morphage::detail::requireFinite(stddev_, w + " stddev");
     for (Index i = 0; i < stddev_.size(); ++i)
       if (!(stddev_(i) > Scalar(0)))
         throw InvalidArgument(w + ": stddev(" + std::to_string(i) + ") = " + std::to_string(double(stddev_(i))) +
@@ -381,7 +381,7 @@ PCAModel<Scalar> PCAModel<Scalar>::buildInPlace(RowMatrix& X, const PCABuildOpti
     for (Index r = 0; r < m; ++r) X.row(r).segment(c0, w) -= mean.segment(c0, w).transpose();
   });
   for (std::size_t c = 0; c < bad.size(); ++c)
-    if (bad[c]) detail::requireFinite(X.middleCols(Index(c) * colChunk, std::min(colChunk, n - Index(c) * colChunk)),
+    if (bad[c]) ::morphage::detail::requireFinite(X.middleCols(Index(c) * colChunk, std::min(colChunk, n - Index(c) * colChunk)),
                                       "PCAModel::build samples (columns from " + std::to_string(Index(c) * colChunk) + ")");
   reportProgress(cb, "mean", 1, 1);
 

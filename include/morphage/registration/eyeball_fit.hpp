@@ -45,7 +45,7 @@ SphereFit fitSphere(const PointMatrix<S>& points, const SphereFitOptions& option
   const Eigen::Index n = points.rows();
   if (n < (options.weight > 0 ? 3 : 4))
     throw InvalidArgument("fitSphere: needs at least " + std::string(options.weight > 0 ? "3" : "4") + " points, got " + std::to_string(n));
-  detail::requireFinite(points, "fitSphere points");
+  ::morphage::detail::requireFinite(points, "fitSphere points");
   if (!(options.weight >= 0) || !std::isfinite(options.weight)) throw InvalidArgument("fitSphere: weight must be finite and >= 0");
   if (options.weight > 0 && !(options.targetRadius > 0)) throw InvalidArgument("fitSphere: a positive targetRadius is needed with weight > 0");
   // Work relative to the centroid (conditioning).
@@ -109,7 +109,7 @@ SphereFit fitSphere(const PointMatrix<S>& points, const SphereFitOptions& option
 /// the centre (no direction) throws InvalidArgument.
 template <class S>
 PointMatrix<S> projectOntoSphere(const PointMatrix<S>& points, const SphereFit& sphere) {
-  detail::requireFinite(points, "projectOntoSphere points");
+  ::morphage::detail::requireFinite(points, "projectOntoSphere points");
   PointMatrix<S> out(points.rows(), 3);
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
     const Eigen::Vector3d d = points.row(i).transpose().template cast<double>() - sphere.center;

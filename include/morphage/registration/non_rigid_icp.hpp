@@ -166,7 +166,7 @@ public:
   void addLineLandmark(LineLandmark line) {
     if (line.points.rows() < (line.triangles.rows() ? 3 : 1))
       throw InvalidArgument("NonRigidICP line landmark: too few points (" + std::to_string(line.points.rows()) + ")");
-    detail::requireFinite(line.points, "NonRigidICP line landmark points");
+    ::morphage::detail::requireFinite(line.points, "NonRigidICP line landmark points");
     for (auto v : line.vertices)
       if (v < 0 || v >= V0_.rows())
         throw InvalidArgument("NonRigidICP line landmark: vertex " + std::to_string(v) + " outside 0.." + std::to_string(V0_.rows() - 1));

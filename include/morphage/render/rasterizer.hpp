@@ -379,18 +379,18 @@ private:
     };
     if (a.normals.rows() > 0) {
       rows(a.normals.rows(), nv, "MeshAppearance::normals");
-      detail::requireFinite(a.normals, "MeshAppearance::normals");
+      ::morphage::detail::requireFinite(a.normals, "MeshAppearance::normals");
     }
     if (src == ColorSource::VertexColors) {
       rows(a.vertexColors.rows(), nv, "MeshAppearance::vertexColors");
-      detail::requireFinite(a.vertexColors, "MeshAppearance::vertexColors");
+      ::morphage::detail::requireFinite(a.vertexColors, "MeshAppearance::vertexColors");
     }
     if (src == ColorSource::Texture) {
       if (a.texture.empty()) throw InvalidArgument("Rasterizer: ColorSource::Texture without a texture");
       if (a.texture.channels() != 1 && a.texture.channels() != 3 && a.texture.channels() != 4)
         throw InvalidArgument("Rasterizer: texture must have 1, 3 or 4 channels, got " +
                               std::to_string(a.texture.channels()));
-      detail::requireFinite(a.uvs, "MeshAppearance::uvs");
+      ::morphage::detail::requireFinite(a.uvs, "MeshAppearance::uvs");
       if (a.uvFaces.rows() > 0) {
         rows(a.uvFaces.rows(), nf, "MeshAppearance::uvFaces");
         for (Eigen::Index f = 0; f < nf; ++f)

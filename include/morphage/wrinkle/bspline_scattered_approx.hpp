@@ -92,10 +92,10 @@ public:
     if (weights.size() != 0 && weights.size() != n)
       throw InvalidArgument("BSplineScatteredApprox::fit: " + std::to_string(weights.size()) + " weights for " +
                             std::to_string(n) + " points");
-    detail::requireFinite(points, "BSplineScatteredApprox::fit points");
-    detail::requireFinite(values, "BSplineScatteredApprox::fit values");
+    ::morphage::detail::requireFinite(points, "BSplineScatteredApprox::fit points");
+    ::morphage::detail::requireFinite(values, "BSplineScatteredApprox::fit values");
     if (weights.size()) {
-      detail::requireFinite(weights, "BSplineScatteredApprox::fit weights");
+      ::morphage::detail::requireFinite(weights, "BSplineScatteredApprox::fit weights");
       for (Eigen::Index i = 0; i < n; ++i)
         if (weights[i] < 0)
           throw InvalidArgument("BSplineScatteredApprox::fit: weight " + std::to_string(i) + " is negative");
