@@ -1,6 +1,7 @@
 // I/O benchmarks. The workload of issue #2: read a ~500k-vertex / 1M-triangle OBJ (with
 // texture coordinates, as face meshes have) with morphage and with tinyobjloader, in the same
 // binary and on the same file, generated once into a temporary file.
+#include <filesystem>
 #include <benchmark/benchmark.h>
 
 #include <morphage/io/mesh_io.hpp>
@@ -21,7 +22,7 @@ constexpr int kGrid = 708;  // 708^2 = 501,264 vertices, 2 * 707^2 = 999,698 tri
 /// A wavy grid written the way exporters write OBJ (6 decimals, v/vt corners).
 const std::string& objPath() {
   static const std::string path = [] {
-    const std::string p = "/tmp/morphage_bench_io_" + std::to_string(::getpid()) + ".obj";
+    const std::string p = std::filesystem::temp_directory_path().string() + "/morphage_bench_io_" + std::to_string(::getpid()) + ".obj";
     std::string s;
     s.reserve(std::size_t(kGrid) * kGrid * 80);
     char buf[128];

@@ -2,6 +2,7 @@
 // (the thesis's population size and model dimension) against LIBSVM's svm-train spawned on the
 // same data in the same run, and batched prediction / gradient evaluation. Data are synthetic:
 // coefficients ~ N(0, I) with a smooth nonlinear attribute plus noise.
+#include <filesystem>
 #include <benchmark/benchmark.h>
 
 #include <morphage/core/random.hpp>
@@ -38,7 +39,7 @@ const Data& data() {
       const auto x = r.X.row(i);
       r.y[i] = 45 + 12 * std::tanh(0.6 * x(0) + 0.3 * x(1)) + 3 * x(2) * x(3) / (1 + x(2) * x(2)) + 0.3 * rng.normal();
     }
-    r.file = "/tmp/morphage_bench_learn_" + std::to_string(::getpid()) + ".txt";
+    r.file = std::filesystem::temp_directory_path().string() + "/morphage_bench_learn_" + std::to_string(::getpid()) + ".txt";
     learn::writeLibsvmData(r.file, r.X, r.y);
     return r;
   }();
