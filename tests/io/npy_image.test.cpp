@@ -405,11 +405,15 @@ TEST_CASE("PNG: corrupt files raise ParseError with a byte offset", "[io][png][c
 }
 
 TEST_CASE("JPEG: corrupt files raise ParseError with a byte offset", "[io][jpeg][corrupt]") {
-  // A JPEG from stb's writer (baseline), then broken in several ways.
-  std::string jpg;
-  const auto img = pattern8(24, 16, 3);
-  stbi_write_jpg_to_func([](void* ctx, void* data, int n) { static_cast<std::string*>(ctx)->append(static_cast<char*>(data), std::size_t(n)); },
-                         &jpg, 24, 16, 3, img.data(), 90);
+  // A baseline JPEG written by PIL (stb's JPEG writer trips UBSan's shift check), then broken
+  // in several ways.
+  if (!havePeer("python:PIL")) return;
+  const std::string base = tmpPath("corrupt_base.jpg");
+  REQUIRE(py("from PIL import Image\nimport numpy as np\n"
+             "a = (np.arange(24 * 16 * 3).reshape(16, 24, 3) * 7 % 256).astype(np.uint8)\n"
+             "Image.fromarray(a).save('" + base + "', quality=90)\n",
+             "jpg_make") == 0);
+  const std::string jpg = slurp(base);
   REQUIRE(jpg.size() > 100);
   const auto back = io::parseImage(jpg, "ok.jpg");
   CHECK(back.width() == 24);
