@@ -15,12 +15,11 @@ endforeach()
 if(MORPHAGE_INSTALL)
   install(TARGETS morphage_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT cli)
 endif()
-# Optional: route Eigen's products in the CLI to the system BLAS (never forced on consumers).
-option(MORPHAGE_CLI_USE_BLAS "Route Eigen products in the morphage CLI to the system BLAS" OFF)
-if(MORPHAGE_CLI_USE_BLAS)
-  find_package(BLAS REQUIRED)
-  target_compile_definitions(morphage_cli PRIVATE EIGEN_USE_BLAS)
-  target_link_libraries(morphage_cli PRIVATE ${BLAS_LIBRARIES})
+# The CLI uses the BLAS/LAPACK backend when it was found (PCA builds of real model sizes are
+# several times faster with it); MORPHAGE_CLI_USE_BLAS=OFF keeps it on Eigen alone.
+option(MORPHAGE_CLI_USE_BLAS "Use the morphage::blas backend in the morphage CLI when available" ON)
+if(MORPHAGE_CLI_USE_BLAS AND TARGET morphage::blas)
+  target_link_libraries(morphage_cli PRIVATE morphage::blas)
 endif()
 
 option(MORPHAGE_BUILD_EXAMPLE_PROGRAMS "Build the numbered example programs (the CLI is always built with examples)" ON)

@@ -26,6 +26,9 @@ foreach(module IN LISTS MORPHAGE_TEST_MODULES)
       target_link_libraries(test_${module} PRIVATE morphage::${opt})
     endif()
   endforeach()
+  if(module STREQUAL "model" AND TARGET morphage::blas)
+    target_link_libraries(test_${module} PRIVATE morphage::blas)  # both kernel sets are compared
+  endif()
   target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(test_${module} PRIVATE
     MORPHAGE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

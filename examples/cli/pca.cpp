@@ -44,95 +44,16 @@ bool endsWith(const std::string& s, const std::string& suffix) {
 }
 bool isHdf5Path(const std::string& p) { return endsWith(p, ".h5") || endsWith(p, ".hdf5") || endsWith(p, ".hdf"); }
 
-/// Reads a 2-D float64 C-order .npy straight into the matrix buffer (no intermediate copies:
-/// building a model from a 250 MB file should not spend its time copying). Anything else
-/// (float32, Fortran order, big endian, 1-D) goes through io::readNpyMatrix.
-RowMatrix readSamples(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw morphage::IOError(path, "cannot open for reading");
-  char pre[12];
-  in.read(pre, 10);
-  if (!in || std::memcmp(pre, "\x93NUMPY", 6) != 0) return morphage::io::readNpyMatrix<double>(path);
-  const unsigned major = static_cast<unsigned char>(pre[6]);
-  std::size_t hlen = 0, hstart = 10;
-  if (major == 1) {
-    hlen = static_cast<unsigned char>(pre[8]) | (std::size_t(static_cast<unsigned char>(pre[9])) << 8);
-  } else if (major == 2 || major == 3) {
-    in.read(pre + 10, 2);
-    if (!in) return morphage::io::readNpyMatrix<double>(path);
-    for (int b = 0; b < 4; ++b) hlen |= std::size_t(static_cast<unsigned char>(pre[8 + b])) << (8 * b);
-    hstart = 12;
-  } else {
-    return morphage::io::readNpyMatrix<double>(path);
-  }
-  if (hlen > (1u << 20)) return morphage::io::readNpyMatrix<double>(path);
-  std::string h(hlen, '\0');
-  in.read(&h[0], std::streamsize(hlen));
-  if (!in) return morphage::io::readNpyMatrix<double>(path);
-  auto has = [&](const char* s) { return h.find(s) != std::string::npos; };
-  const bool f8 = has("'descr': '<f8'") || has("\"descr\": \"<f8\"");
-  const bool corder = has("'fortran_order': False") || has("\"fortran_order\": False");
-  const std::size_t sp = h.find("'shape': (");
-  if (!f8 || !corder || sp == std::string::npos) return morphage::io::readNpyMatrix<double>(path);
-  unsigned long long rows = 0, cols = 0;
-  char close = 0;
-  if (std::sscanf(h.c_str() + sp + 10, "%llu, %llu%c", &rows, &cols, &close) != 3 || close != ')')
-    return morphage::io::readNpyMatrix<double>(path);
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  const unsigned long long need = rows * cols * 8ull;
-  if (cols != 0 && need / cols / 8ull != rows) throw morphage::ParseError::atByte(path, 0, "shape overflows");
-  if (size < 0 || std::uint64_t(size) != hstart + hlen + need)
-    throw morphage::ParseError::atByte(path, std::int64_t(hstart + hlen),
-                                       "shape (" + std::to_string(rows) + ", " + std::to_string(cols) + ") of float64 needs " +
-                                           std::to_string(need) + " bytes of data, the file holds " +
-                                           std::to_string(std::int64_t(size) - std::int64_t(hstart + hlen)));
-  RowMatrix X(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
-  in.seekg(std::streamoff(hstart + hlen), std::ios::beg);
-  if (need > 0 && !in.read(reinterpret_cast<char*>(X.data()), std::streamsize(need)))
-    throw morphage::IOError(path, "read failed");
-  return X;  // finiteness is checked by the model builder / projection
-}
-
-/// .npy header for float64 data of the given shape.
-std::string npyHeader(const std::vector<std::size_t>& shape, bool fortran) {
-  std::string shp = "(";
-  for (std::size_t d = 0; d < shape.size(); ++d) shp += (d ? ", " : "") + std::to_string(shape[d]);
-  shp += shape.size() == 1 ? ",)" : ")";
-  std::string header = std::string("{'descr': '<f8', 'fortran_order': ") + (fortran ? "True" : "False") +
-                       ", 'shape': " + shp + ", }";
-  const std::size_t total = 10 + header.size() + 1;
-  header.append((64 - total % 64) % 64, ' ');
-  header += '\n';
-  std::string out = "\x93NUMPY";
-  out += char(1);
-  out += char(0);
-  out += char(header.size() & 0xff);
-  out += char(header.size() >> 8);
-  return out + header;
-}
-
-/// Writes float64 elements (in the given storage order) atomically without an intermediate copy.
-void writeDoubles(const std::string& path, const double* data, const std::vector<std::size_t>& shape, bool fortran) {
-  std::size_t n = 1;
-  for (auto s : shape) n *= s;
-  const std::string head = npyHeader(shape, fortran);
-  morphage::io::writeAtomically(path, [&](std::ostream& o) {
-    o.write(head.data(), std::streamsize(head.size()));
-    o.write(reinterpret_cast<const char*>(data), std::streamsize(n * sizeof(double)));
-  });
-}
-
 void writeModelDir(const Model& model, const std::string& dir, bool unbiased) {
   if (!isDirectory(dir)) {
     if (::mkdir(dir.c_str(), 0777) != 0 && !isDirectory(dir)) throw morphage::IOError(dir, "cannot create directory");
   }
   const std::size_t n = std::size_t(model.dimension()), k = std::size_t(model.numComponents());
-  writeDoubles(dir + "/mean.npy", model.mean().data(), {n}, false);
+  morphage::io::writeNpy(dir + "/mean.npy", model.mean());
   // The basis is column-major in memory: store it as a Fortran-order (n, k) array, which numpy
-  // loads as the same n x k matrix.
-  writeDoubles(dir + "/basis.npy", model.basis().data(), {n, k}, true);
-  writeDoubles(dir + "/stddev.npy", model.stddev().data(), {k}, false);
+  // loads as the same n x k matrix, straight from memory.
+  morphage::io::writeNpy(dir + "/basis.npy", model.basis(), true);
+  morphage::io::writeNpy(dir + "/stddev.npy", model.stddev());
   nlohmann::json j;
   j["format"] = "morphage-pca";
   j["dimension"] = n;
@@ -213,16 +134,17 @@ void setupPca(CLI::App& app) {
   build->callback([b]() {
     if (b->outDir.empty() && b->out.empty()) throw morphage::InvalidArgument("pca build: give --out-dir D or --out model.h5");
     if (b->variance < 0 || (b->variance == 0 && false)) throw morphage::InvalidArgument("pca build: bad --variance");
-    RowMatrix X = readSamples(b->samples);
+    // Samples as the columns of an n x m matrix: the file's own layout, read without a copy; the
+    // build then computes the basis into the same memory.
+    Eigen::MatrixXd X = morphage::io::readNpyTransposed<double>(b->samples);
     morphage::PCABuildOptions opt;
     opt.maxComponents = b->components;
     if (b->variance > 0) opt.varianceFraction = b->variance;
     opt.normalization = b->unbiased ? morphage::PCANormalization::Unbiased : morphage::PCANormalization::Biased;
     morphage_cli::ProgressBar bar("pca build", !b->quiet);
     opt.progress = bar.callback();
-    const Model model = Model::buildInPlace(X, opt);
+    const Model model = Model::buildFromColumnsInPlace(X, opt);
     bar.finish();
-    X.resize(0, 0);
     if (!b->outDir.empty()) {
       writeModelDir(model, b->outDir, b->unbiased);
     } else {
@@ -244,7 +166,7 @@ void setupPca(CLI::App& app) {
   proj->add_option("--out", p->out, "p x k coefficients .npy")->required();
   proj->callback([p]() {
     const Model model = loadModel(p->model, p->group);
-    const RowMatrix Y = readSamples(p->samples);
+    const RowMatrix Y = morphage::io::readNpyMatrix<double>(p->samples);
     const RowMatrix C = model.coefficientsOfRows(Y);
     morphage::io::writeNpy(p->out, C);
   });

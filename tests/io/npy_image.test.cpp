@@ -192,6 +192,51 @@ TEST_CASE("NPY: files written by morphage load in numpy", "[io][npy]") {
            "npy_check") == 0);
 }
 
+TEST_CASE("NPY: direct reads, transposed reads and streamed writes agree with numpy", "[io][npy]") {
+  if (!havePeer("python:numpy")) return;
+  const std::string d = tmpPath("npy_fast");
+  run("mkdir -p " + d);
+  // Large enough (> 8 MB) for the prefaulted direct path, small ones for the rest.
+  REQUIRE(py("import numpy as np\nd='" + d + "'\n"
+             "r = np.random.default_rng(3)\n"
+             "np.save(d+'/big.npy', r.standard_normal((37, 40000)))\n"
+             "np.save(d+'/c.npy', np.arange(12, dtype=np.float64).reshape(3, 4) / 3)\n"
+             "np.save(d+'/f.npy', np.asfortranarray(np.arange(12, dtype=np.float64).reshape(3, 4) / 3))\n"
+             "np.save(d+'/f4.npy', (np.arange(12, dtype=np.float32).reshape(3, 4) / 3))\n"
+             "np.save(d+'/be.npy', (np.arange(12, dtype='>f8').reshape(3, 4) / 3))\n"
+             "np.save(d+'/v.npy', np.arange(5, dtype=np.float64))\n",
+             "npy_fast_make") == 0);
+  for (const char* name : {"c", "f", "f4", "be"}) {
+    CAPTURE(name);
+    const auto M = io::readNpyMatrix<double>(d + "/" + name + ".npy");
+    REQUIRE(M.rows() == 3);
+    REQUIRE(M.cols() == 4);
+    for (int i = 0; i < 12; ++i) CHECK((M(i / 4, i % 4) == double(float(i) / 3.0f) || M(i / 4, i % 4) == i / 3.0));
+    const Eigen::MatrixXd T = io::readNpyTransposed<double>(d + "/" + name + ".npy");
+    CHECK(T == M.transpose());
+  }
+  const auto v = io::readNpyTransposed<double>(d + "/v.npy");
+  CHECK((v.rows() == 1 && v.cols() == 5));
+  const auto big = io::readNpyMatrix<double>(d + "/big.npy");
+  const Eigen::MatrixXd bigT = io::readNpyTransposed<double>(d + "/big.npy");
+  CHECK(bigT == big.transpose());
+  // Column-major matrices and expressions are written in C order unless asked for their storage
+  // order; numpy loads each as the same matrix.
+  Eigen::MatrixXd cm(3, 4);
+  for (int i = 0; i < 12; ++i) cm(i / 4, i % 4) = i / 3.0;
+  io::writeNpy(d + "/cm.npy", cm);
+  io::writeNpy(d + "/cmF.npy", cm, true);
+  io::writeNpy(d + "/expr.npy", (2.0 * cm).block(1, 1, 2, 3));
+  io::writeNpy(d + "/bigT.npy", bigT.transpose());
+  CHECK(py("import numpy as np\nd='" + d + "'\n"
+           "ref = np.arange(12, dtype=np.float64).reshape(3, 4) / 3\n"
+           "a = np.load(d+'/cm.npy'); assert not np.isfortran(a) and (a == ref).all()\n"
+           "b = np.load(d+'/cmF.npy'); assert np.isfortran(b) and (b == ref).all()\n"
+           "e = np.load(d+'/expr.npy'); assert e.shape == (2, 3) and (e == 2 * ref[1:, 1:]).all()\n"
+           "assert (np.load(d+'/bigT.npy') == np.load(d+'/big.npy')).all()\n",
+           "npy_fast_check") == 0);
+}
+
 TEST_CASE("NPY: corrupt files raise ParseError with a byte offset", "[io][npy][corrupt]") {
   auto npy = [](const std::string& header, std::size_t dataBytes) {
     std::string h = header;

@@ -4,6 +4,7 @@
 /// not depend on the number of threads; reductions must be done by the caller per index/chunk.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <exception>
 #include <mutex>
@@ -23,7 +24,10 @@ void parallel_for(Index begin, Index end, Body&& body, Index grain = Index(1)) {
     std::exception_ptr error;
     std::mutex m;
     const long long b = static_cast<long long>(begin), e = static_cast<long long>(end);
-#pragma omp parallel for schedule(dynamic, 16)
+    // About eight chunks per thread: a fixed chunk (say 16) would hand a short range of heavy
+    // bodies (a few GEMM blocks) to one thread, a chunk of 1 would make cheap bodies pay for it.
+    const long long chunk = std::max(1LL, (e - b) / (8LL * omp_get_max_threads()));
+#pragma omp parallel for schedule(dynamic, chunk)
     for (long long i = b; i < e; ++i) {
       try {
         body(static_cast<Index>(i));

@@ -17,6 +17,8 @@
 #include <vector>
 
 #include "morphage/core/error.hpp"
+#include "morphage/core/detail/blas.hpp"
+#include "morphage/core/detail/large_buffer.hpp"
 #include "morphage/core/parallel_for.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/core/random.hpp"
@@ -44,39 +46,101 @@ struct PCABuildOptions {
   /// Estimate the probabilistic-PCA noise variance from the discarded variance (Tipping and
   /// Bishop: the mean variance per discarded direction). Off: noise variance 0.
   bool estimateNoiseVariance = true;
+  /// Use the BLAS/LAPACK backend when it is compiled in (MORPHAGE_USE_BLAS, the morphage::blas
+  /// target); false forces Eigen's kernels.
+  bool useBlas = true;
   /// Progress and cancellation (stages "mean", "Gram matrix"/"covariance", "eigen", "basis").
   ProgressCallback progress;
 };
 
 namespace detail {
 
-/// Rotation W (t x t, orthogonal) that makes the columns of Y W mutually orthogonal, found from
-/// the small Gram matrix Y^T Y. Columns whose squared norm is below tau^2 times the largest are
-/// refined again on their own (recursively), so small singular values keep their relative
-/// accuracy instead of drowning in the eigen-solver's absolute error eps * ||Y||^2.
+/// The dense kernels of a PCA build, on the BLAS/LAPACK backend when `blas` is true (the caller
+/// checks blas::blasAvailable) and on Eigen otherwise. Column-major matrices.
 template <class Mat>
-Mat orthogonalizingRotation(const Mat& Y, double tau, int depth) {
+struct PCAKernels {
   using S = typename Mat::Scalar;
-  const Eigen::Index t = Y.cols();
-  Mat W = Mat::Identity(t, t);
-  if (t == 0) return W;
-  Mat G = Y.transpose() * Y;
-  Eigen::SelfAdjointEigenSolver<Mat> es(G);
-  if (es.info() != Eigen::Success) throw NumericalError("PCAModel: eigen-decomposition failed in refinement");
-  W = es.eigenvectors().rowwise().reverse();
-  const Eigen::Matrix<S, Eigen::Dynamic, 1> lam = es.eigenvalues().reverse();
-  const double top = double(lam(0));
-  if (!(top > 0)) return W;
-  Eigen::Index head = 0;
-  while (head < t && double(lam(head)) >= tau * tau * top) ++head;
-  const Eigen::Index sub = t - head;
-  if (sub > 0 && head > 0 && depth < 6) {
-    const Mat Z = Y * W.rightCols(sub);
-    const Mat Wsub = orthogonalizingRotation(Z, tau, depth + 1);
-    W.rightCols(sub) = (W.rightCols(sub) * Wsub).eval();
+  using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+  bool blas = false;
+
+  /// Y^T Y (lower triangle is what eigenDescending reads).
+  Mat columnGram(const Eigen::Ref<const Mat>& Y) const {
+    Mat G(Y.cols(), Y.cols());
+#if defined(MORPHAGE_USE_BLAS)
+    if constexpr (blas::blasAvailable<S>) {
+      if (blas) {
+        blas::syrkLower(true, int(Y.cols()), int(Y.rows()), Y.data(), int(Y.outerStride()), G.data(), int(G.rows()));
+        return G;
+      }
+    }
+#endif
+    G.template triangularView<Eigen::Lower>() = Y.transpose() * Y;
+    return G;
   }
-  return W;
-}
+
+  /// A B.
+  Mat product(const Eigen::Ref<const Mat>& A, const Eigen::Ref<const Mat>& B) const {
+    Mat C(A.rows(), B.cols());
+#if defined(MORPHAGE_USE_BLAS)
+    if constexpr (blas::blasAvailable<S>) {
+      if (blas) {
+        if (C.size() == 0) return C;
+        if (A.cols() == 0) return Mat::Zero(A.rows(), B.cols());
+        blas::gemm(false, false, int(A.rows()), int(B.cols()), int(A.cols()), A.data(), int(A.outerStride()), B.data(),
+                   int(B.outerStride()), C.data(), int(C.rows()));
+        return C;
+      }
+    }
+#endif
+    C.noalias() = A * B;
+    return C;
+  }
+
+  /// Eigenvalues of the symmetric G (lower triangle) in descending order, with eigenvectors as
+  /// matching columns of E. G is consumed.
+  void eigenDescending(Mat& G, Vec& lam, Mat& E) const {
+#if defined(MORPHAGE_USE_BLAS)
+    if constexpr (blas::blasAvailable<S>) {
+      if (blas) {
+        Vec w(G.rows());
+        if (G.rows() > 0 && blas::syevdLower(int(G.rows()), G.data(), int(G.rows()), w.data()) != 0)
+          throw NumericalError("PCAModel::build: eigen-decomposition (LAPACK syevd) did not converge");
+        lam = w.reverse();
+        E = G.rowwise().reverse();
+        return;
+      }
+    }
+#endif
+    Eigen::SelfAdjointEigenSolver<Mat> es(G, Eigen::ComputeEigenvectors);
+    if (es.info() != Eigen::Success) throw NumericalError("PCAModel::build: eigen-decomposition did not converge");
+    lam = es.eigenvalues().reverse();
+    E = es.eigenvectors().rowwise().reverse();
+  }
+
+  /// Rotation W (t x t, orthogonal) that makes the columns of Y W mutually orthogonal, found
+  /// from the small Gram matrix Y^T Y. Columns whose squared norm is below tau^2 times the
+  /// largest are refined again on their own (recursively), so small singular values keep their
+  /// relative accuracy instead of drowning in the eigen-solver's absolute error eps * ||Y||^2.
+  Mat orthogonalizingRotation(const Eigen::Ref<const Mat>& Y, double tau, int depth) const {
+    const Eigen::Index t = Y.cols();
+    if (t == 0) return Mat::Identity(0, 0);
+    Mat G = columnGram(Y);
+    Vec lam;
+    Mat W;
+    eigenDescending(G, lam, W);
+    const double top = double(lam(0));
+    if (!(top > 0)) return W;
+    Eigen::Index head = 0;
+    while (head < t && double(lam(head)) >= tau * tau * top) ++head;
+    const Eigen::Index sub = t - head;
+    if (sub > 0 && head > 0 && depth < 6) {
+      const Mat Z = product(Y, W.rightCols(sub));
+      const Mat Wsub = orthogonalizingRotation(Z, tau, depth + 1);
+      W.rightCols(sub) = product(W.rightCols(sub), Wsub);
+    }
+    return W;
+  }
+};
 
 }  // namespace detail
 
@@ -120,13 +184,19 @@ public:
   /// values or bad options; Cancelled when `options.progress` asks to stop.
   template <class Derived>
   static PCAModel build(const Eigen::MatrixBase<Derived>& samples, const PCABuildOptions& options = {}) {
-    RowMatrix X = samples.template cast<Scalar>();
-    return buildInPlace(X, options);
+    Matrix Xt = samples.transpose().template cast<Scalar>();
+    return buildFromColumnsInPlace(Xt, options);
   }
 
-  /// As build(), but centres `samples` (m x n) in place instead of copying it: afterwards it holds
-  /// the mean-free data X - 1 mean^T. Saves one copy of large data sets.
+  /// As build(), but uses `samples` (m x n) as scratch space instead of copying it (its contents
+  /// are unspecified afterwards). Saves one copy of large data sets.
   static PCAModel buildInPlace(RowMatrix& samples, const PCABuildOptions& options = {});
+
+  /// As buildInPlace(), for samples held as the columns of an n x m column-major matrix (the
+  /// memory layout of numpy's C-order m x n array; io::readNpyTransposed reads one so). The basis
+  /// is computed into the samples' own storage and `samplesAsColumns` is moved into the model:
+  /// building needs no memory beyond the data and m x m work space. Afterwards it is empty.
+  static PCAModel buildFromColumnsInPlace(Matrix& samplesAsColumns, const PCABuildOptions& options = {});
 
   /// Dimension n of the modelled vectors.
   Index dimension() const noexcept { return mean_.size(); }
@@ -306,6 +376,10 @@ public:
   }
 
 private:
+  /// The build on m samples of dimension n stored back to back at `data` (consumed); `storage`,
+  /// when given, owns that memory and is moved into the model as its basis.
+  static PCAModel buildCore(Scalar* data, Index m, Index n, Matrix* storage, const PCABuildOptions& opt);
+
   void requireBuilt(const char* what) const {
     if (mean_.size() == 0) throw InvalidArgument(std::string("PCAModel::") + what + ": the model is empty");
   }
@@ -352,7 +426,21 @@ private:
 
 template <class Scalar>
 PCAModel<Scalar> PCAModel<Scalar>::buildInPlace(RowMatrix& X, const PCABuildOptions& opt) {
-  const Index m = X.rows(), n = X.cols();
+  return buildCore(X.data(), X.rows(), X.cols(), nullptr, opt);
+}
+
+template <class Scalar>
+PCAModel<Scalar> PCAModel<Scalar>::buildFromColumnsInPlace(Matrix& Xt, const PCABuildOptions& opt) {
+  return buildCore(Xt.data(), Xt.cols(), Xt.rows(), &Xt, opt);
+}
+
+template <class Scalar>
+PCAModel<Scalar> PCAModel<Scalar>::buildCore(Scalar* data, Index m, Index n, Matrix* storage,
+                                             const PCABuildOptions& opt) {
+  // The m samples of dimension n, sample j at data[j n, (j + 1) n): a row-major m x n view for
+  // centring and the Gram matrix, a column-major n x m view for the in-place basis.
+  Eigen::Map<RowMatrix> X(data, m, n);
+  Eigen::Map<Matrix> Xt(data, n, m);
   if (m < 2) throw InvalidArgument("PCAModel::build: need at least 2 samples (rows), got " + std::to_string(m));
   if (n < 1) throw InvalidArgument("PCAModel::build: samples have no columns");
   if (!(opt.varianceFraction > 0.0 && opt.varianceFraction <= 1.0))
@@ -387,12 +475,29 @@ PCAModel<Scalar> PCAModel<Scalar>::buildInPlace(RowMatrix& X, const PCABuildOpti
 
   const bool gram = m <= n;
   const Index r = gram ? m : n;  // size of the small symmetric matrix
+  // The BLAS backend (MORPHAGE_USE_BLAS) takes the three dense kernels when it handles Scalar and
+  // the sizes fit its 32-bit integers.
+  const bool useBlas = detail::blas::blasAvailable<Scalar> && opt.useBlas &&
+                       std::max(m, n) < Index(std::numeric_limits<int>::max());
+  detail::PCAKernels<Matrix> kernels;
+  kernels.blas = useBlas;
   const double norm = opt.normalization == PCANormalization::Biased ? double(m) : double(m - 1);
 
-  // G = X X^T (m x m) or C = X^T X (n x n), lower triangle, in blocks; each block is one serial
-  // GEMM so the blocks can run in parallel and results do not depend on the thread count.
+  // G = X X^T (m x m) or C = X^T X (n x n), lower triangle. X is row-major, so its storage is
+  // the column-major n x m matrix X^T.
   Matrix G(r, r);
-  {
+  const char* stage = gram ? "Gram matrix" : "covariance";
+  if (useBlas) {
+#if defined(MORPHAGE_USE_BLAS)
+    if constexpr (detail::blas::blasAvailable<Scalar>) {
+      reportProgress(cb, stage, 0, 1);
+      detail::blas::syrkLower(gram, int(r), int(gram ? n : m), X.data(), int(n), G.data(), int(r));
+      reportProgress(cb, stage, 1, 1);
+    }
+#endif
+  } else {
+    // In blocks; each block is one serial GEMM so the blocks run in parallel and results do not
+    // depend on the thread count.
     const Index bs = 96;
     const Index nb = (r + bs - 1) / bs;
     std::vector<std::pair<Index, Index>> jobs;
@@ -400,7 +505,6 @@ PCAModel<Scalar> PCAModel<Scalar>::buildInPlace(RowMatrix& X, const PCABuildOpti
       for (Index j = 0; j <= i; ++j) jobs.emplace_back(i, j);
     const Index nj = Index(jobs.size());
     const Index rounds = std::min<Index>(nj, 16);
-    const char* stage = gram ? "Gram matrix" : "covariance";
     for (Index q = 0; q < rounds; ++q) {
       reportProgress(cb, stage, std::size_t(q), std::size_t(rounds));
       const Index j0 = nj * q / rounds, j1 = nj * (q + 1) / rounds;
@@ -418,11 +522,10 @@ PCAModel<Scalar> PCAModel<Scalar>::buildInPlace(RowMatrix& X, const PCABuildOpti
   const double trace = double(G.diagonal().template cast<double>().sum());  // = ||X||_F^2
 
   reportProgress(cb, "eigen", 0, 1);
-  Eigen::SelfAdjointEigenSolver<Matrix> es(G, Eigen::ComputeEigenvectors);
-  if (es.info() != Eigen::Success) throw NumericalError("PCAModel::build: eigen-decomposition did not converge");
+  Vector lam;  // descending
+  Matrix E;    // matching eigenvector columns
+  kernels.eigenDescending(G, lam, E);
   G.resize(0, 0);
-  const Vector lam = es.eigenvalues().reverse();       // descending
-  Matrix E = es.eigenvectors().rowwise().reverse();    // matching columns
   reportProgress(cb, "eigen", 1, 1);
 
   // Choose k from the eigenvalues (count, variance fraction, rank).
@@ -451,43 +554,65 @@ PCAModel<Scalar> PCAModel<Scalar>::buildInPlace(RowMatrix& X, const PCABuildOpti
   if (opt.maxComponents > 0) k = std::min<Index>(k, opt.maxComponents);
   if (lam0 <= 0) k = 0;
 
-  // Refinement threshold: components below tau * s_0 get their own small eigen-problem.
-  const double tau = 1e-2;
+  // Refinement threshold: components below tau * s_0 get their own small eigen-problem. Above it
+  // the Gram route's relative error in w_i, about eps (s_0 / w_i)^2, stays below 1e-10.
+  const double tau = 1e-3;
   Index head = 0;
   while (head < k && double(lam(head)) >= tau * tau * lam0) ++head;
 
-  Matrix U;           // n x k
+  Matrix Ucov;        // n x k, covariance route
   Vector sing(k);     // singular values w_i of the centred data
+  // Gram route: U = X^T V (before the 1/w scaling) overwrites the samples' storage in row panels.
+  // Row panel [r0, r0 + w) of U needs only the same panel of the n x m view Xt, so each panel is
+  // copied out, multiplied by V and written back over its first k columns (k <= m).
+  auto U = Xt.leftCols(gram ? k : 0);
   reportProgress(cb, "basis", 0, 1);
   if (gram) {
-    // U = X^T V diag(1/w) in row chunks of U (parallel, each chunk one serial GEMM).
     const Matrix V = E.leftCols(k);
     E.resize(0, 0);
-    U.resize(n, k);
-    const Index rc = 512;
-    const Index nrc = (n + rc - 1) / rc;
-    const Index rounds = std::min<Index>(nrc, 16);
-    for (Index q = 0; q < rounds; ++q) {
-      reportProgress(cb, "basis", std::size_t(q), std::size_t(rounds));
-      parallel_for(nrc * q / rounds, nrc * (q + 1) / rounds, [&](Index c) {
-        const Index r0 = c * rc, w = std::min(rc, n - r0);
-        U.middleRows(r0, w).noalias() = X.middleCols(r0, w).transpose() * V;
-      });
+    if (useBlas) {
+#if defined(MORPHAGE_USE_BLAS)
+      if constexpr (detail::blas::blasAvailable<Scalar>) {
+        // One threaded GEMM per panel, small enough to report progress.
+        const Index rc = 2048;
+        Matrix panel;
+        for (Index r0 = 0; r0 < n; r0 += rc) {
+          reportProgress(cb, "basis", std::size_t(r0), std::size_t(n));
+          const Index w = std::min(rc, n - r0);
+          panel = Xt.middleRows(r0, w);
+          detail::blas::gemm(false, false, int(w), int(k), int(m), panel.data(), int(w), V.data(), int(m),
+                             Xt.data() + r0, int(n));
+        }
+      }
+#endif
+    } else {
+      // Panels in parallel, each one serial GEMM (results do not depend on the thread count).
+      const Index rc = 256;
+      const Index nrc = (n + rc - 1) / rc;
+      const Index rounds = std::min<Index>(nrc, 16);
+      for (Index q = 0; q < rounds; ++q) {
+        reportProgress(cb, "basis", std::size_t(q), std::size_t(rounds));
+        parallel_for(nrc * q / rounds, nrc * (q + 1) / rounds, [&](Index c) {
+          const Index r0 = c * rc, w = std::min(rc, n - r0);
+          const Matrix panel = Xt.middleRows(r0, w);
+          Xt.block(r0, 0, w, k).noalias() = panel * V;
+        });
+      }
     }
     if (head < k) {
-      const Matrix W = detail::orthogonalizingRotation<Matrix>(U.rightCols(k - head), tau, 0);
-      U.rightCols(k - head) = (U.rightCols(k - head) * W).eval();
+      const Matrix W = kernels.orthogonalizingRotation(U.rightCols(k - head), tau, 0);
+      U.rightCols(k - head) = kernels.product(U.rightCols(k - head), W);
     }
     for (Index i = 0; i < k; ++i) sing(i) = Scalar(std::sqrt(double(U.col(i).template cast<double>().squaredNorm())));
   } else {
-    U = E.leftCols(k);
+    Ucov = E.leftCols(k);
     E.resize(0, 0);
     for (Index i = 0; i < head; ++i) sing(i) = Scalar(std::sqrt(std::max(0.0, double(lam(i)))));
     if (head < k) {
-      const Matrix Y = X * U.rightCols(k - head);  // m x t, = V_t diag(w_t) up to a rotation
-      const Matrix W = detail::orthogonalizingRotation<Matrix>(Y, tau, 0);
-      U.rightCols(k - head) = (U.rightCols(k - head) * W).eval();
-      const Matrix YW = Y * W;
+      const Matrix Y = X * Ucov.rightCols(k - head);  // m x t, = V_t diag(w_t) up to a rotation
+      const Matrix W = kernels.orthogonalizingRotation(Y, tau, 0);
+      Ucov.rightCols(k - head) = kernels.product(Ucov.rightCols(k - head), W);
+      const Matrix YW = kernels.product(Y, W);
       for (Index i = head; i < k; ++i)
         sing(i) = Scalar(std::sqrt(double(YW.col(i - head).template cast<double>().squaredNorm())));
     }
@@ -506,23 +631,28 @@ PCAModel<Scalar> PCAModel<Scalar>::buildInPlace(RowMatrix& X, const PCABuildOpti
 
   PCAModel model;
   model.mean_ = std::move(mean);
-  model.basis_.resize(n, kept);
   model.stddev_.resize(kept);
   const bool identity = [&] {
     for (Index i = 0; i < kept; ++i)
       if (order[std::size_t(i)] != i) return false;
     return true;
   }();
-  if (gram) {
-    if (identity && kept == k) {
-      model.basis_ = std::move(U);
-    } else {
-      for (Index i = 0; i < kept; ++i) model.basis_.col(i) = U.col(order[std::size_t(i)]);
-    }
-    parallel_for(Index(0), kept, [&](Index i) { model.basis_.col(i) /= sing(order[std::size_t(i)]); });
-  } else {
+  if (gram && identity && storage) {
+    // Usual case: the basis already sits in the first columns of the samples' storage; dropping
+    // the trailing columns of a column-major matrix shrinks it in place.
+    storage->conservativeResize(n, kept);
+    model.basis_ = std::move(*storage);
+    storage->resize(0, 0);
+  } else if (gram) {
+    model.basis_.resize(n, kept);
+    detail::adviseHugePages(model.basis_);
     for (Index i = 0; i < kept; ++i) model.basis_.col(i) = U.col(order[std::size_t(i)]);
+  } else {
+    model.basis_.resize(n, kept);
+    for (Index i = 0; i < kept; ++i) model.basis_.col(i) = Ucov.col(order[std::size_t(i)]);
   }
+  if (storage) storage->resize(0, 0);  // consumed in every case, as documented
+  if (gram) parallel_for(Index(0), kept, [&](Index i) { model.basis_.col(i) /= sing(order[std::size_t(i)]); });
   for (Index i = 0; i < kept; ++i) model.stddev_(i) = Scalar(double(sing(order[std::size_t(i)])) / std::sqrt(norm));
   model.totalVariance_ = trace / norm;
   model.numSamples_ = m;

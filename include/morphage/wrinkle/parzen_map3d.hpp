@@ -17,7 +17,7 @@
 #include "morphage/core/parallel_for.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/image/image.hpp"
-#include "morphage/wrinkle/detail/large_buffer.hpp"
+#include "morphage/core/detail/large_buffer.hpp"
 
 #if defined(_OPENMP)
 #define MORPHAGE_PARZEN_SIMD _Pragma("omp simd")
