@@ -79,20 +79,23 @@ private:
   };
 
   void buildFull() {
-    // One matrix product for all dot products, exponentials on one triangle, then mirrored.
-    Eigen::MatrixXd G(l_, l_);
-    G.noalias() = X_ * X_.transpose();
+    // Dot products in column blocks (the lower triangle only, each block one product in its own
+    // small buffer: no l x l double matrix), exponentials on that triangle, then mirrored.
     K_.resize(std::size_t(l_) * std::size_t(l_));
     const std::size_t L = std::size_t(l_);
-    parallel_for<Eigen::Index>(
-        0, l_,
-        [&](Eigen::Index j) {
-          float* col = K_.data() + std::size_t(j) * L;
-          col[j] = 1.0f;
-          for (Eigen::Index i = j + 1; i < l_; ++i)
-            col[i] = float(std::exp(-gamma_ * (sq_[i] + sq_[j] - 2 * G(i, j))));
-        },
-        Eigen::Index(64));
+    const Eigen::Index block = 64;
+    const Eigen::Index nb = (l_ + block - 1) / block;
+    parallel_for<Eigen::Index>(0, nb, [&](Eigen::Index b) {
+      const Eigen::Index j0 = b * block, w = std::min(block, l_ - j0), h = l_ - j0;
+      const Eigen::MatrixXd G = X_.middleRows(j0, h) * X_.middleRows(j0, w).transpose();  // h x w
+      for (Eigen::Index jj = 0; jj < w; ++jj) {
+        const Eigen::Index j = j0 + jj;
+        float* col = K_.data() + std::size_t(j) * L;
+        col[j] = 1.0f;
+        for (Eigen::Index i = j + 1; i < l_; ++i)
+          col[i] = float(std::exp(-gamma_ * (sq_[i] + sq_[j] - 2 * G(i - j0, jj))));
+      }
+    });
     for (std::size_t j = 0; j < L; ++j)
       for (std::size_t i = j + 1; i < L; ++i) K_[i * L + j] = K_[j * L + i];
     computed_ = std::size_t(l_);

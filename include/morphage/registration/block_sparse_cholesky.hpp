@@ -24,6 +24,7 @@
 
 #include "morphage/config.hpp"
 #include "morphage/core/error.hpp"
+#include "morphage/core/parallel_for.hpp"
 
 namespace morphage {
 
@@ -213,6 +214,9 @@ public:
       edgeTransposed_[e] = a > b ? 1 : 0;
     }
     panel_.assign(panelOffset_.back(), Scalar(0));
+    subtrees_.clear();
+    top_.clear();
+    splitTree();
     analyzed_ = true;
     factorized_ = false;
   }
@@ -240,49 +244,28 @@ public:
     }
     const int ns = int(superStart_.size()) - 1;
     std::vector<Matrix> updates(static_cast<std::size_t>(ns));  // update matrix of each finished child
-    std::vector<int> position(std::size_t(n_), -1);
-    ok_ = true;
-    for (int s = 0; s < ns; ++s) {
-      const std::vector<int>& rows = frontRows_[std::size_t(s)];
-      const int w = (superStart_[std::size_t(s + 1)] - superStart_[std::size_t(s)]);
-      const Eigen::Index m = Eigen::Index(rows.size()) * B, wb = Eigen::Index(w) * B;
-      Matrix F = Matrix::Zero(m, m);
-      F.leftCols(wb) = panelMap(s);
-      for (std::size_t r = 0; r < rows.size(); ++r) position[std::size_t(rows[r])] = int(r);
-      // extend-add the children's update matrices
-      for (int c : superChildren_[std::size_t(s)]) {
-        Matrix& U = updates[std::size_t(c)];
-        const std::vector<int>& crow = frontRows_[std::size_t(c)];
-        const int cw = superStart_[std::size_t(c + 1)] - superStart_[std::size_t(c)];
-        const int cu = int(crow.size()) - cw;
-        for (int jj = 0; jj < cu; ++jj) {
-          const int pj = position[std::size_t(crow[std::size_t(cw + jj)])];
-          for (int ii = jj; ii < cu; ++ii) {
-            const int pi = position[std::size_t(crow[std::size_t(cw + ii)])];
-            F.template block<B, B>(Eigen::Index(pi) * B, Eigen::Index(pj) * B) +=
-                U.template block<B, B>(Eigen::Index(ii) * B, Eigen::Index(jj) * B);
-          }
+    // Disjoint subtrees of the supernode tree are independent: they run in parallel, each in
+    // postorder on one thread, then the supernodes above them run in order. Each supernode does
+    // the same arithmetic whichever thread runs it, so the factor does not depend on threads.
+    const auto& subtrees = subtrees_;
+    const auto& top = top_;
+    std::vector<char> failed(subtrees.size() + 1, 0);
+    parallel_for(std::size_t(0), subtrees.size(), [&](std::size_t t) {
+      std::vector<int> position(std::size_t(n_), -1);
+      for (int sn : subtrees[t])
+        if (!factorSupernode(sn, updates, position)) {
+          failed[t] = 1;
+          return;
         }
-        U.resize(0, 0);
-      }
-      // dense partial factorisation of the front
-      Eigen::Ref<Matrix> F11 = F.topLeftCorner(wb, wb);
-      Eigen::LLT<Eigen::Ref<Matrix>, Eigen::Lower> llt(F11);
-      if (llt.info() != Eigen::Success) {
-        ok_ = false;
-        break;
-      }
-      if (m > wb) {
-        auto L11 = F.topLeftCorner(wb, wb).template triangularView<Eigen::Lower>();
-        auto L21 = F.bottomLeftCorner(m - wb, wb);
-        L11.transpose().template solveInPlace<Eigen::OnTheRight>(L21);
-        if (superParent_[std::size_t(s)] >= 0) {
-          Matrix& U = updates[std::size_t(s)];
-          U = F.bottomRightCorner(m - wb, m - wb);
-          U.template selfadjointView<Eigen::Lower>().rankUpdate(L21, Scalar(-1));
+    });
+    ok_ = std::find(failed.begin(), failed.end(), char(1)) == failed.end();
+    if (ok_) {
+      std::vector<int> position(std::size_t(n_), -1);
+      for (int sn : top)
+        if (!factorSupernode(sn, updates, position)) {
+          ok_ = false;
+          break;
         }
-      }
-      panelMap(s) = F.leftCols(wb);
     }
     factorized_ = ok_;
     return ok_;
@@ -298,35 +281,25 @@ public:
     const Eigen::Index k = rhs.cols();
     Matrix x(rhs.rows(), k);
     for (int o = 0; o < n_; ++o) x.template middleRows<B>(Eigen::Index(perm_[std::size_t(o)]) * B) = rhs.template middleRows<B>(Eigen::Index(o) * B).template cast<Scalar>();
-    const int ns = int(superStart_.size()) - 1;
+    // Forward: the subtrees in parallel (their contributions to top rows summed afterwards, in
+    // subtree order), then the top supernodes in order. Backward: the reverse.
+    std::vector<Matrix> acc(subtrees_.size());
+    parallel_for(std::size_t(0), subtrees_.size(), [&](std::size_t t) {
+      Matrix tmp;
+      acc[t] = Matrix::Zero(Eigen::Index(numTopNodes_) * B, k);
+      for (int sn : subtrees_[t]) forwardSupernode(sn, x, tmp, &acc[t]);
+    });
+    for (const Matrix& a : acc)
+      for (int t : top_)
+        for (int node = superStart_[std::size_t(t)]; node < superStart_[std::size_t(t + 1)]; ++node)
+          x.middleRows(Eigen::Index(node) * B, B) += a.middleRows(Eigen::Index(topNodeIndex_[std::size_t(node)]) * B, B);
     Matrix tmp;
-    for (int s = 0; s < ns; ++s) {  // forward: L y = b
-      const auto P = panelMapConst(s);
-      const std::vector<int>& rows = frontRows_[std::size_t(s)];
-      const Eigen::Index wb = P.cols(), m = P.rows();
-      const Eigen::Index c0 = Eigen::Index(superStart_[std::size_t(s)]) * B;
-      P.topLeftCorner(wb, wb).template triangularView<Eigen::Lower>().solveInPlace(x.middleRows(c0, wb));
-      if (m > wb) {
-        tmp.noalias() = P.bottomRows(m - wb) * x.middleRows(c0, wb);
-        const std::size_t w = std::size_t(wb / B);
-        for (std::size_t r = w; r < rows.size(); ++r)
-          x.middleRows(Eigen::Index(rows[r]) * B, B) -= tmp.middleRows(Eigen::Index(r - w) * B, B);
-      }
-    }
-    for (int s = ns - 1; s >= 0; --s) {  // backward: L^T x = y
-      const auto P = panelMapConst(s);
-      const std::vector<int>& rows = frontRows_[std::size_t(s)];
-      const Eigen::Index wb = P.cols(), m = P.rows();
-      const Eigen::Index c0 = Eigen::Index(superStart_[std::size_t(s)]) * B;
-      if (m > wb) {
-        const std::size_t w = std::size_t(wb / B);
-        tmp.resize(m - wb, k);
-        for (std::size_t r = w; r < rows.size(); ++r)
-          tmp.middleRows(Eigen::Index(r - w) * B, B) = x.middleRows(Eigen::Index(rows[r]) * B, B);
-        x.middleRows(c0, wb).noalias() -= P.bottomRows(m - wb).transpose() * tmp;
-      }
-      P.topLeftCorner(wb, wb).template triangularView<Eigen::Lower>().transpose().solveInPlace(x.middleRows(c0, wb));
-    }
+    for (int sn : top_) forwardSupernode(sn, x, tmp, nullptr);
+    for (auto it = top_.rbegin(); it != top_.rend(); ++it) backwardSupernode(*it, x, tmp);
+    parallel_for(std::size_t(0), subtrees_.size(), [&](std::size_t t) {
+      Matrix tmpT;
+      for (auto it = subtrees_[t].rbegin(); it != subtrees_[t].rend(); ++it) backwardSupernode(*it, x, tmpT);
+    });
     Matrix out(rhs.rows(), k);
     for (int o = 0; o < n_; ++o) out.template middleRows<B>(Eigen::Index(o) * B) = x.template middleRows<B>(Eigen::Index(perm_[std::size_t(o)]) * B);
     return out;
@@ -340,6 +313,142 @@ public:
   std::size_t numSupernodes() const noexcept { return superStart_.empty() ? 0 : superStart_.size() - 1; }
 
 private:
+  /// Assembles supernode s's front from its panel and its children's update matrices, factors
+  /// its leading columns and leaves its own update matrix for the parent. False if not PD.
+  bool factorSupernode(int s, std::vector<Matrix>& updates, std::vector<int>& position) {
+    const std::vector<int>& rows = frontRows_[std::size_t(s)];
+    const int w = (superStart_[std::size_t(s + 1)] - superStart_[std::size_t(s)]);
+    const Eigen::Index m = Eigen::Index(rows.size()) * B, wb = Eigen::Index(w) * B;
+    Matrix F = Matrix::Zero(m, m);
+    F.leftCols(wb) = panelMap(s);
+    for (std::size_t r = 0; r < rows.size(); ++r) position[std::size_t(rows[r])] = int(r);
+    // extend-add the children's update matrices
+    for (int c : superChildren_[std::size_t(s)]) {
+      Matrix& U = updates[std::size_t(c)];
+      const std::vector<int>& crow = frontRows_[std::size_t(c)];
+      const int cw = superStart_[std::size_t(c + 1)] - superStart_[std::size_t(c)];
+      const int cu = int(crow.size()) - cw;
+      for (int jj = 0; jj < cu; ++jj) {
+        const int pj = position[std::size_t(crow[std::size_t(cw + jj)])];
+        for (int ii = jj; ii < cu; ++ii) {
+          const int pi = position[std::size_t(crow[std::size_t(cw + ii)])];
+          F.template block<B, B>(Eigen::Index(pi) * B, Eigen::Index(pj) * B) +=
+              U.template block<B, B>(Eigen::Index(ii) * B, Eigen::Index(jj) * B);
+        }
+      }
+      U.resize(0, 0);
+    }
+    // dense partial factorisation of the front
+    Eigen::Ref<Matrix> F11 = F.topLeftCorner(wb, wb);
+    Eigen::LLT<Eigen::Ref<Matrix>, Eigen::Lower> llt(F11);
+    if (llt.info() != Eigen::Success) return false;
+    if (m > wb) {
+      auto L11 = F.topLeftCorner(wb, wb).template triangularView<Eigen::Lower>();
+      auto L21 = F.bottomLeftCorner(m - wb, wb);
+      L11.transpose().template solveInPlace<Eigen::OnTheRight>(L21);
+      if (superParent_[std::size_t(s)] >= 0) {
+        Matrix& U = updates[std::size_t(s)];
+        U = F.bottomRightCorner(m - wb, m - wb);
+        U.template selfadjointView<Eigen::Lower>().rankUpdate(L21, Scalar(-1));
+      }
+    }
+    panelMap(s) = F.leftCols(wb);
+    return true;
+  }
+
+  /// Splits the supernode forest for the parallel factorisation and solves: `subtrees_` (each
+  /// in postorder) can run concurrently; `top_` (in postorder) holds the supernodes above them.
+  /// The costliest subtree is split at its root until it costs at most 1/8 of the work left
+  /// below, or there are 32 subtrees (measured best on 2 cores for the 53k-vertex benchmark). The split does not depend on the thread count, so neither
+  /// do the results (the solves sum contributions to `top_` rows per subtree, in a fixed order).
+  void splitTree() {
+    std::vector<std::vector<int>>& subtrees = subtrees_;
+    std::vector<int>& top = top_;
+    const int ns = int(superStart_.size()) - 1;
+    std::vector<double> cost(std::size_t(ns), 0.0);  // of the whole subtree, children first
+    for (int s = 0; s < ns; ++s) {
+      const double m = double(frontRows_[std::size_t(s)].size()), w = double(superStart_[std::size_t(s + 1)] - superStart_[std::size_t(s)]);
+      cost[std::size_t(s)] += w * m * m;  // dense work of the front, up to a constant
+      if (superParent_[std::size_t(s)] >= 0) cost[std::size_t(superParent_[std::size_t(s)])] += cost[std::size_t(s)];
+    }
+    const int threads = 4;  // split granularity, not the thread count (see above)
+    std::vector<int> roots;
+    for (int s = 0; s < ns; ++s)
+      if (superParent_[std::size_t(s)] < 0) roots.push_back(s);
+    {
+      auto costlier = [&](int a, int b) { return cost[std::size_t(a)] < cost[std::size_t(b)]; };
+      std::make_heap(roots.begin(), roots.end(), costlier);
+      double total = 0;
+      for (int r : roots) total += cost[std::size_t(r)];
+      while (!roots.empty() && int(roots.size()) < 8 * threads) {
+        const int r = roots.front();
+        if (cost[std::size_t(r)] <= total / (2.0 * threads) || superChildren_[std::size_t(r)].empty()) break;
+        std::pop_heap(roots.begin(), roots.end(), costlier);
+        roots.pop_back();
+        top.push_back(r);
+        total -= cost[std::size_t(r)];
+        for (int c : superChildren_[std::size_t(r)]) {
+          roots.push_back(c);
+          std::push_heap(roots.begin(), roots.end(), costlier);
+          total += cost[std::size_t(c)];
+        }
+      }
+    }
+    std::sort(top.begin(), top.end());
+    std::sort(roots.begin(), roots.end(), [&](int a, int b) { return cost[std::size_t(a)] > cost[std::size_t(b)]; });
+    for (int r : roots) {
+      std::vector<int> members, stack{r};
+      while (!stack.empty()) {
+        const int v = stack.back();
+        stack.pop_back();
+        members.push_back(v);
+        for (int c : superChildren_[std::size_t(v)]) stack.push_back(c);
+      }
+      std::sort(members.begin(), members.end());  // children precede parents
+      subtrees.push_back(std::move(members));
+    }
+    // Compact row index of every node that belongs to a top supernode.
+    topNodeIndex_.assign(std::size_t(n_), -1);
+    numTopNodes_ = 0;
+    for (int t : top)
+      for (int c = superStart_[std::size_t(t)]; c < superStart_[std::size_t(t + 1)]; ++c) topNodeIndex_[std::size_t(c)] = numTopNodes_++;
+  }
+
+  /// Forward substitution L y = b on supernode s; contributions to rows of top supernodes go to
+  /// `topAcc` when given (a parallel subtree), all others straight into x.
+  void forwardSupernode(int s, Matrix& x, Matrix& tmp, Matrix* topAcc) const {
+    const auto P = panelMapConst(s);
+    const std::vector<int>& rows = frontRows_[std::size_t(s)];
+    const Eigen::Index wb = P.cols(), m = P.rows();
+    const Eigen::Index c0 = Eigen::Index(superStart_[std::size_t(s)]) * B;
+    P.topLeftCorner(wb, wb).template triangularView<Eigen::Lower>().solveInPlace(x.middleRows(c0, wb));
+    if (m > wb) {
+      tmp.noalias() = P.bottomRows(m - wb) * x.middleRows(c0, wb);
+      const std::size_t w = std::size_t(wb / B);
+      for (std::size_t r = w; r < rows.size(); ++r) {
+        const int ti = topAcc ? topNodeIndex_[std::size_t(rows[r])] : -1;
+        if (ti >= 0) topAcc->middleRows(Eigen::Index(ti) * B, B) -= tmp.middleRows(Eigen::Index(r - w) * B, B);
+        else x.middleRows(Eigen::Index(rows[r]) * B, B) -= tmp.middleRows(Eigen::Index(r - w) * B, B);
+      }
+    }
+  }
+
+  /// Backward substitution L^T x = y on supernode s (reads only rows of its ancestors).
+  void backwardSupernode(int s, Matrix& x, Matrix& tmp) const {
+    const auto P = panelMapConst(s);
+    const std::vector<int>& rows = frontRows_[std::size_t(s)];
+    const Eigen::Index wb = P.cols(), m = P.rows();
+    const Eigen::Index c0 = Eigen::Index(superStart_[std::size_t(s)]) * B;
+    if (m > wb) {
+      const std::size_t w = std::size_t(wb / B);
+      tmp.resize(m - wb, x.cols());
+      for (std::size_t r = w; r < rows.size(); ++r)
+        tmp.middleRows(Eigen::Index(r - w) * B, B) = x.middleRows(Eigen::Index(rows[r]) * B, B);
+      x.middleRows(c0, wb).noalias() -= P.bottomRows(m - wb).transpose() * tmp;
+    }
+    P.topLeftCorner(wb, wb).template triangularView<Eigen::Lower>().transpose().solveInPlace(x.middleRows(c0, wb));
+  }
+
   struct Pos {
     int super = 0, row = 0, col = 0;
   };
@@ -424,6 +533,10 @@ private:
   std::vector<Pos> diagPos_, edgePos_;
   std::vector<char> edgeTransposed_;
   std::vector<Scalar> panel_;
+  std::vector<std::vector<int>> subtrees_;  // parallel split of the supernode tree (splitTree)
+  std::vector<int> top_;
+  std::vector<int> topNodeIndex_;           // node -> compact row among top supernodes, or -1
+  int numTopNodes_ = 0;
 };
 
 }  // namespace morphage
