@@ -20,3 +20,6 @@ for m in "${mods[@]}"; do
   echo "== bench_$m"
   "build/release/bin/bench_$m" --benchmark_out="out/bench/$m.json" --benchmark_out_format=json
 done
+# Whole commands as processes against numpy and LIBSVM (issues 3 and 4).
+cmake --build --preset release -j "$(nproc)" --target morphage_cli
+/usr/bin/python3 benchmarks/cli_vs_peers.py build/release/bin/morphage | tee out/bench/cli_vs_peers.txt

@@ -24,6 +24,7 @@
 //     NonRigidICP (default 8-level schedule) with the same 7 point landmarks (fading weight).
 #include <morphage/geometry/bounding_box.hpp>
 #include <morphage/geometry/closest_point.hpp>
+#include <morphage/geometry/subdivide.hpp>
 #include <morphage/io/image_io.hpp>
 #include <morphage/io/mesh_io.hpp>
 #include <morphage/registration/non_rigid_icp.hpp>
@@ -47,47 +48,6 @@ using Mesh = morphage::TriangleMesh<double>;
 bool exists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0;
-}
-
-// Midpoint (1-to-4) subdivision with per-vertex UVs: more vertices give the template more freedom.
-Mesh subdivide(const Mesh& m) {
-  Mesh out;
-  std::map<std::pair<int, int>, int> mid;
-  std::vector<Eigen::RowVector3d> V;
-  std::vector<Eigen::RowVector2d> UV;
-  const bool uv = m.hasPerVertexUVs();
-  for (Eigen::Index i = 0; i < m.vertices.rows(); ++i) {
-    V.push_back(m.vertices.row(i));
-    if (uv) UV.push_back(m.uvs.row(i));
-  }
-  auto midpoint = [&](int a, int b) {
-    const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-    const auto it = mid.find(key);
-    if (it != mid.end()) return it->second;
-    const int id = int(V.size());
-    V.push_back(0.5 * (m.vertices.row(a) + m.vertices.row(b)));
-    if (uv) UV.push_back(0.5 * (m.uvs.row(a) + m.uvs.row(b)));
-    mid[key] = id;
-    return id;
-  };
-  std::vector<Eigen::Vector3i> F;
-  for (Eigen::Index f = 0; f < m.faces.rows(); ++f) {
-    const int a = m.faces(f, 0), b = m.faces(f, 1), c = m.faces(f, 2);
-    const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
-    F.emplace_back(a, ab, ca);
-    F.emplace_back(ab, b, bc);
-    F.emplace_back(ca, bc, c);
-    F.emplace_back(ab, bc, ca);
-  }
-  out.vertices.resize(Eigen::Index(V.size()), 3);
-  for (std::size_t i = 0; i < V.size(); ++i) out.vertices.row(Eigen::Index(i)) = V[i];
-  if (uv) {
-    out.uvs.resize(Eigen::Index(UV.size()), 2);
-    for (std::size_t i = 0; i < UV.size(); ++i) out.uvs.row(Eigen::Index(i)) = UV[i];
-  }
-  out.faces.resize(Eigen::Index(F.size()), 3);
-  for (std::size_t f = 0; f < F.size(); ++f) out.faces.row(Eigen::Index(f)) = F[f].transpose();
-  return out;
 }
 
 // Nose tip of a head scan: see step 1 in the header comment.
@@ -133,7 +93,7 @@ int main(int argc, char** argv) {
     }
     ::mkdir(outDir.c_str(), 0755);
     const Mesh canonical = morphage::io::readMesh<double>(facePath);
-    const Mesh templ = subdivide(subdivide(canonical));  // 468 -> 7,257 vertices; originals keep their indices
+    const Mesh templ = morphage::subdivideMidpoint(morphage::subdivideMidpoint(canonical));  // 468 -> 7,257 vertices; originals keep their indices
     std::printf("template: %zu vertices, %zu triangles (canonical face subdivided twice)\n", templ.numVertices(),
                 templ.numFaces());
     const std::vector<Eigen::Index> lmVertices{4, 33, 263, 133, 362, 61, 291};  // nose tip, eyes, mouth corners

@@ -23,6 +23,7 @@
 #include "morphage/geometry/marching_tetrahedra.hpp"
 #include "morphage/geometry/normals.hpp"
 #include "morphage/geometry/point_triangle.hpp"
+#include "morphage/geometry/subdivide.hpp"
 #include "morphage/geometry/surface_sampling.hpp"
 #include "morphage/geometry/triangle_areas.hpp"
 #include "morphage/geometry/triangle_mesh.hpp"

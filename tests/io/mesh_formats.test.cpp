@@ -20,21 +20,11 @@ using namespace morphage_test;
 
 namespace {
 
-void writeText(const std::string& path, const std::string& s) {
-  std::ofstream o(path, std::ios::binary);
-  o << s;
-}
-std::string slurp(const std::string& path) {
-  std::ifstream i(path, std::ios::binary);
-  std::stringstream ss;
-  ss << i.rdbuf();
-  return ss.str();
-}
 /// Runs a shell command and returns its stdout (stderr appended), with the exit status.
 int runCapture(const std::string& cmd, std::string& out) {
   const std::string file = tmpPath("cli_out_" + std::to_string(std::rand()) + ".txt");
   const int rc = run(cmd + " >" + file + " 2>&1");
-  out = slurp(file);
+  out = readTestFile(file);
   std::remove(file.c_str());
   return rc;
 }
@@ -220,7 +210,7 @@ TEST_CASE("OBJ: chunked file reading equals in-memory parsing, across chunk boun
   text += "f 1 \\\n 2 \\\n 3\n";  // a continued record that chunks must not split
   const auto whole = io::parseOBJ(text, "whole.obj");
   const std::string path = tmpPath("chunks.obj");
-  writeText(path, text);
+  writeTestFile(path, text);
   for (std::size_t chunk : {std::size_t(7), std::size_t(64), std::size_t(1000)}) {
     io::detail_obj::ObjParser<double> P;
     P.name = path;
@@ -245,16 +235,16 @@ TEST_CASE("OBJ: write then read gives the same mesh (double and float)", "[io][o
 TEST_CASE("OBJ: mtllib/usemtl/map_Kd give the texture file, written back through a .mtl", "[io][obj]") {
   const std::string dir = tmpPath("objtex");
   run("mkdir -p " + dir + "/sub");
-  writeText(dir + "/sub/lib.mtl", "newmtl other\nmap_Kd wrong.png\nnewmtl skin\nKd 1 1 1\nmap_Kd -s 1 1 1 tex/skin.png\n");
-  writeText(dir + "/sub/face.obj", "mtllib lib.mtl\nusemtl skin\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+  writeTestFile(dir + "/sub/lib.mtl", "newmtl other\nmap_Kd wrong.png\nnewmtl skin\nKd 1 1 1\nmap_Kd -s 1 1 1 tex/skin.png\n");
+  writeTestFile(dir + "/sub/face.obj", "mtllib lib.mtl\nusemtl skin\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
   const auto m = io::readOBJ(dir + "/sub/face.obj");
   CHECK(m.textureFile == dir + "/sub/tex/skin.png");
   io::writeOBJ(dir + "/out.obj", m);
-  CHECK(slurp(dir + "/out.mtl").find("map_Kd sub/tex/skin.png\n") != std::string::npos);  // relative to out.obj
+  CHECK(readTestFile(dir + "/out.mtl").find("map_Kd sub/tex/skin.png\n") != std::string::npos);  // relative to out.obj
   const auto back = io::readOBJ(dir + "/out.obj");
   CHECK(back.textureFile == dir + "/sub/tex/skin.png");
   // A missing material library only loses the texture.
-  writeText(dir + "/nolib.obj", "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  writeTestFile(dir + "/nolib.obj", "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   CHECK(io::readOBJ(dir + "/nolib.obj").textureFile.empty());
 }
 
@@ -309,7 +299,7 @@ TEST_CASE("PLY: files written by python (struct) with quads, extra properties an
   const std::string dir = tmpPath("pyply");
   run("mkdir -p " + dir);
   const std::string script = dir + "/make.py";
-  writeText(script, R"PY(
+  writeTestFile(script, R"PY(
 import struct, sys, numpy as np
 d = sys.argv[1]
 G = 6
@@ -467,7 +457,7 @@ TEST_CASE("readMesh/writeMesh dispatch on the extension and keep attributes", "[
   o.plyFormat = io::PlyFormat::Ascii;
   o.writeColors = false;
   io::writeMesh(tmpPath("dispatch_ascii.ply"), m, o);
-  CHECK(slurp(tmpPath("dispatch_ascii.ply")).find("format ascii 1.0") != std::string::npos);
+  CHECK(readTestFile(tmpPath("dispatch_ascii.ply")).find("format ascii 1.0") != std::string::npos);
   CHECK(!io::readMesh(tmpPath("dispatch_ascii.ply")).hasColors());
   // Writers reject invalid meshes instead of writing them.
   auto bad = m;
@@ -536,10 +526,10 @@ TEST_CASE("CLI: morphage info and convert", "[io][cli]") {
   CHECK(out.find(bb.str()) != std::string::npos);
 
   REQUIRE(runCapture("\"" + cli() + "\" convert \"" + tmpPath("cli.obj") + "\" \"" + tmpPath("cli.ply") + "\" --ascii", out) == 0);
-  CHECK(slurp(tmpPath("cli.ply")).find("format ascii") != std::string::npos);
+  CHECK(readTestFile(tmpPath("cli.ply")).find("format ascii") != std::string::npos);
   requireSameMesh(m, io::readPLY(tmpPath("cli.ply")), true);
   REQUIRE(runCapture("\"" + cli() + "\" convert \"" + tmpPath("cli.ply") + "\" \"" + tmpPath("cli_bin.ply") + "\" --binary", out) == 0);
-  CHECK(slurp(tmpPath("cli_bin.ply")).find("format binary_little_endian") != std::string::npos);
+  CHECK(readTestFile(tmpPath("cli_bin.ply")).find("format binary_little_endian") != std::string::npos);
   REQUIRE(runCapture("\"" + cli() + "\" convert \"" + tmpPath("cli_bin.ply") + "\" \"" + tmpPath("cli.off") + "\"", out) == 0);
   CHECK(out.find("per-corner UVs") != std::string::npos);  // OFF cannot hold them: warned
   const auto off = io::readOFF(tmpPath("cli.off"));
@@ -549,7 +539,7 @@ TEST_CASE("CLI: morphage info and convert", "[io][cli]") {
   CHECK(out.find("\"triangles\": 60") != std::string::npos);
 
   // Errors: exit code 1 and the parse position in the message.
-  writeText(tmpPath("cli_bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+  writeTestFile(tmpPath("cli_bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
   CHECK(runCapture("\"" + cli() + "\" info \"" + tmpPath("cli_bad.obj") + "\"", out) != 0);
   CHECK(out.find("cli_bad.obj:4:") != std::string::npos);
   CHECK(runCapture("\"" + cli() + "\" convert \"" + tmpPath("cli.obj") + "\" \"" + tmpPath("cli.xyz") + "\"", out) != 0);

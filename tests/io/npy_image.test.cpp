@@ -18,19 +18,9 @@ using namespace morphage_test;
 
 namespace {
 
-void writeBytes(const std::string& path, const std::string& s) {
-  std::ofstream o(path, std::ios::binary);
-  o << s;
-}
-std::string slurp(const std::string& path) {
-  std::ifstream i(path, std::ios::binary);
-  std::stringstream ss;
-  ss << i.rdbuf();
-  return ss.str();
-}
 int py(const std::string& code, const std::string& name) {
   const std::string script = tmpPath(name + ".py");
-  writeBytes(script, code);
+  writeTestFile(script, code);
   return run("\"" + python() + "\" " + script);
 }
 
@@ -307,7 +297,7 @@ TEST_CASE("PNG: 8- and 16-bit writes decode identically in python (zlib) and stb
   // Stored (uncompressed) deflate, the path used with an external stb, decodes too.
   const std::string stored = io::detail_image::encodePNG<std::uint16_t>(pattern16(11, 7, 3).view(), false);
   CHECK(io::parseImage16(stored, "stored.png").pixels() == pattern16(11, 7, 3).pixels());
-  writeBytes(d + "/stored.png", stored);
+  writeTestFile(d + "/stored.png", stored);
 
   if (!havePeer("python:zlib")) return;
   REQUIRE(py(std::string(kPyPng) + "\nimport glob\ntotal = 0\n"
@@ -319,7 +309,7 @@ TEST_CASE("PNG: 8- and 16-bit writes decode identically in python (zlib) and stb
                  "W, H, C, D, vals = decode('" + d + "/stored.png'); assert (W, H, C, D) == (11, 7, 3, 16)\n"
                  "open('" + d + "/sum.txt', 'w').write(str(total))\n",
              "png_zlib") == 0);
-  CHECK(slurp(d + "/sum.txt") == std::to_string(expectSum));
+  CHECK(readTestFile(d + "/sum.txt") == std::to_string(expectSum));
 }
 
 TEST_CASE("PNG/JPEG: files written by PIL read the same in morphage", "[io][png][jpeg]") {
@@ -458,7 +448,7 @@ TEST_CASE("JPEG: corrupt files raise ParseError with a byte offset", "[io][jpeg]
              "a = (np.arange(24 * 16 * 3).reshape(16, 24, 3) * 7 % 256).astype(np.uint8)\n"
              "Image.fromarray(a).save('" + base + "', quality=90)\n",
              "jpg_make") == 0);
-  const std::string jpg = slurp(base);
+  const std::string jpg = readTestFile(base);
   REQUIRE(jpg.size() > 100);
   const auto back = io::parseImage(jpg, "ok.jpg");
   CHECK(back.width() == 24);
@@ -497,16 +487,16 @@ TEST_CASE("CLI: morphage info on images and NPY files", "[io][cli]") {
   io::writeNpy(tmpPath("cli.npy"), a.data(), {2, 3, 4}, true);
   const std::string out1 = tmpPath("cli_info_png.txt"), out2 = tmpPath("cli_info_npy.txt");
   REQUIRE(run("\"" + cli() + "\" info \"" + tmpPath("cli16.png") + "\" >" + out1) == 0);
-  const std::string s1 = slurp(out1);
+  const std::string s1 = readTestFile(out1);
   CHECK(s1.find("width: 33\n") != std::string::npos);
   CHECK(s1.find("height: 21\n") != std::string::npos);
   CHECK(s1.find("channels: 3\n") != std::string::npos);
   CHECK(s1.find("bit depth: 16\n") != std::string::npos);
   REQUIRE(run("\"" + cli() + "\" info \"" + tmpPath("cli.npy") + "\" >" + out2) == 0);
-  const std::string s2 = slurp(out2);
+  const std::string s2 = readTestFile(out2);
   CHECK(s2.find("dtype: float32\n") != std::string::npos);
   CHECK(s2.find("shape: (2, 3, 4)\n") != std::string::npos);
   CHECK(s2.find("order: F") != std::string::npos);
-  writeBytes(tmpPath("cli_bad.png"), "\x89PNG\r\n\x1a\n\x00\x00");
+  writeTestFile(tmpPath("cli_bad.png"), "\x89PNG\r\n\x1a\n\x00\x00");
   CHECK(run("\"" + cli() + "\" info \"" + tmpPath("cli_bad.png") + "\" >/dev/null 2>&1") != 0);
 }

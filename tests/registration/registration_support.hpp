@@ -1,6 +1,7 @@
 // Helpers for the registration tests: subdivision, smooth warps, rigid motions, flip checks.
 #pragma once
 
+#include <morphage/geometry/subdivide.hpp>
 #include <morphage/geometry/triangle_mesh.hpp>
 
 #include <Eigen/Geometry>
@@ -14,45 +15,7 @@ namespace regtest {
 using Mesh = morphage::TriangleMesh<double>;
 
 /// Midpoint (1-to-4) subdivision; per-vertex UVs are interpolated too.
-inline Mesh subdivideMidpoint(const Mesh& m) {
-  Mesh out;
-  std::map<std::pair<int, int>, int> mid;
-  std::vector<Eigen::RowVector3d> V;
-  std::vector<Eigen::RowVector2d> UV;
-  const bool uv = m.hasPerVertexUVs();
-  for (Eigen::Index i = 0; i < m.vertices.rows(); ++i) {
-    V.push_back(m.vertices.row(i));
-    if (uv) UV.push_back(m.uvs.row(i));
-  }
-  auto midpoint = [&](int a, int b) {
-    const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-    auto it = mid.find(key);
-    if (it != mid.end()) return it->second;
-    const int id = int(V.size());
-    V.push_back(0.5 * (m.vertices.row(a) + m.vertices.row(b)));
-    if (uv) UV.push_back(0.5 * (m.uvs.row(a) + m.uvs.row(b)));
-    mid[key] = id;
-    return id;
-  };
-  std::vector<Eigen::Vector3i> F;
-  for (Eigen::Index f = 0; f < m.faces.rows(); ++f) {
-    const int a = m.faces(f, 0), b = m.faces(f, 1), c = m.faces(f, 2);
-    const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
-    F.emplace_back(a, ab, ca);
-    F.emplace_back(ab, b, bc);
-    F.emplace_back(ca, bc, c);
-    F.emplace_back(ab, bc, ca);
-  }
-  out.vertices.resize(Eigen::Index(V.size()), 3);
-  for (std::size_t i = 0; i < V.size(); ++i) out.vertices.row(Eigen::Index(i)) = V[i];
-  if (uv) {
-    out.uvs.resize(Eigen::Index(UV.size()), 2);
-    for (std::size_t i = 0; i < UV.size(); ++i) out.uvs.row(Eigen::Index(i)) = UV[i];
-  }
-  out.faces.resize(Eigen::Index(F.size()), 3);
-  for (std::size_t f = 0; f < F.size(); ++f) out.faces.row(Eigen::Index(f)) = F[f].transpose();
-  return out;
-}
+inline Mesh subdivideMidpoint(const Mesh& m) { return morphage::subdivideMidpoint(m); }
 
 /// 1-to-3 split of every face at its centroid: the same surface, a different triangulation
 /// whose new vertices never coincide with edge midpoints.

@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <sys/stat.h>
 
@@ -22,6 +23,19 @@ inline bool fileExists(const std::string& p) {
 }
 
 /// The Python interpreter CMake found (for numpy/h5py/scipy references).
+/// Writes `s` to `path` as it is (binary); for building test inputs.
+inline void writeTestFile(const std::string& path, const std::string& s) {
+  std::ofstream o(path, std::ios::binary);
+  o << s;
+}
+/// The whole content of `path` (empty if it cannot be read).
+inline std::string readTestFile(const std::string& path) {
+  std::ifstream i(path, std::ios::binary);
+  std::stringstream ss;
+  ss << i.rdbuf();
+  return ss.str();
+}
+
 inline std::string python() { return MORPHAGE_PYTHON; }
 
 /// Path of the built `morphage` command (tests drive it exactly as users and checkers do).

@@ -30,6 +30,7 @@
 #include "morphage/core/error.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/fitting/lbfgs.hpp"
+#include "morphage/fitting/levenberg_marquardt.hpp"
 #include "morphage/learn/linear_regression.hpp"
 #include "morphage/learn/svr_gradient.hpp"
 #include "morphage/learn/svr_model.hpp"
@@ -356,8 +357,8 @@ private:
       int evals = 1;
       E = rho.squaredNorm() + priorEnergy(a);
       const double lam = lId + lP;
-      double mu = 1e-6 * std::max(1e-12, V.rowwise().squaredNorm().maxCoeff()) + 1e-12;
-      double nu = 2;
+      detail::NielsenDamping damping{1e-6 * std::max(1e-12, V.rowwise().squaredNorm().maxCoeff()) + 1e-12};
+      double& mu = damping.mu;
       for (int it = 0; it < maxIter; ++it) {
         const Vector b = -(V.transpose() * rho + 0.5 * priorGradient(a));
         const double c = lam + mu;
@@ -379,12 +380,10 @@ private:
           rho.swap(rhoN);
           V.swap(VN);
           E = EN;
-          mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2 * ratio - 1, 3));
-          nu = 2;
+          damping.accepted(ratio);
           if (dec <= 1e-12 * E) break;  // at the rounding level; L-BFGS checks and polishes
         } else {
-          mu *= nu;
-          nu *= 2;
+          damping.rejected();
           if (mu > 1e12 * (1 + lam)) break;
         }
       }

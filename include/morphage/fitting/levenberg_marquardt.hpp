@@ -21,6 +21,23 @@
 namespace morphage {
 namespace fitting {
 
+namespace detail {
+/// Nielsen's update of the Levenberg-Marquardt damping mu from the gain ratio rho (actual over
+/// predicted decrease): shrink smoothly after a good step, grow geometrically after a bad one.
+struct NielsenDamping {
+  double mu;
+  double nu = 2.0;
+  void accepted(double rho) {
+    mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2 * rho - 1, 3));
+    nu = 2;
+  }
+  void rejected() {
+    mu *= nu;
+    nu *= 2;
+  }
+};
+}  // namespace detail
+
 /// Stopping rules of Levenberg-Marquardt.
 struct LevenbergMarquardtOptions {
   int maxIterations = 200;
@@ -64,8 +81,8 @@ LevenbergMarquardtReport minimizeLevenbergMarquardt(F&& f, Eigen::Matrix<Scalar,
   Matrix A = J.transpose() * J;
   Vector g = J.transpose() * r;
   const double gScale = std::max(1.0, double(g.cwiseAbs().maxCoeff()));
-  double mu = opt.initialDamping * std::max(1e-300, double(A.diagonal().maxCoeff()));
-  double nu = 2.0;
+  detail::NielsenDamping damping{opt.initialDamping * std::max(1e-300, double(A.diagonal().maxCoeff()))};
+  double& mu = damping.mu;
   auto finish = [&](const char* why, bool ok) {
     rep.cost = cost;
     rep.gradientNorm = n ? double(g.cwiseAbs().maxCoeff()) : 0.0;
@@ -81,8 +98,7 @@ LevenbergMarquardtReport minimizeLevenbergMarquardt(F&& f, Eigen::Matrix<Scalar,
     for (Eigen::Index i = 0; i < n; ++i) H(i, i) += Scalar(mu) * std::max(A(i, i), Scalar(1e-10) * dmax);
     Eigen::LLT<Matrix> llt(H);
     if (llt.info() != Eigen::Success) {
-      mu *= nu;
-      nu *= 2;
+      damping.rejected();
       continue;
     }
     const Vector dx = -llt.solve(g);
@@ -102,8 +118,7 @@ LevenbergMarquardtReport minimizeLevenbergMarquardt(F&& f, Eigen::Matrix<Scalar,
       cost = costNew;
       A.noalias() = J.transpose() * J;
       g.noalias() = J.transpose() * r;
-      mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2 * rho - 1, 3));
-      nu = 2;
+      damping.accepted(rho);
       if (g.cwiseAbs().maxCoeff() <= opt.gradientTolerance * gScale) {
         ++rep.iterations;
         return finish("gradient", true);
@@ -113,8 +128,7 @@ LevenbergMarquardtReport minimizeLevenbergMarquardt(F&& f, Eigen::Matrix<Scalar,
         return finish("function", true);
       }
     } else {
-      mu *= nu;
-      nu *= 2;
+      damping.rejected();
       if (!std::isfinite(mu) || mu > 1e300) return finish("step", double(g.cwiseAbs().maxCoeff()) <= 1e3 * opt.gradientTolerance * gScale);
     }
   }

@@ -48,14 +48,8 @@ public:
   /// Perspective camera at `eye` looking at `target`.
   static Camera lookAt(const Vec3& eye, const Vec3& target, const Vec3& up, double fovYDegrees, int width,
                        int height) {
-    Camera c;
-    c.projection = Projection::Perspective;
-    c.eye = eye;
-    c.target = target;
-    c.up = up;
+    Camera c = placed(Projection::Perspective, eye, target, up, width, height);
     c.fovY = fovYDegrees;
-    c.width = width;
-    c.height = height;
     c.validate();
     return c;
   }
@@ -63,14 +57,8 @@ public:
   /// Orthographic camera at `eye` looking at `target`, showing `viewHeight` world units vertically.
   static Camera orthographic(const Vec3& eye, const Vec3& target, const Vec3& up, double viewHeight, int width,
                              int height) {
-    Camera c;
-    c.projection = Projection::Orthographic;
-    c.eye = eye;
-    c.target = target;
-    c.up = up;
+    Camera c = placed(Projection::Orthographic, eye, target, up, width, height);
     c.viewHeight = viewHeight;
-    c.width = width;
-    c.height = height;
     c.validate();
     return c;
   }
@@ -195,6 +183,19 @@ public:
     if (!(nearPlane > 0 && farPlane > nearPlane))
       throw InvalidArgument("Camera: need 0 < nearPlane < farPlane, got " + std::to_string(nearPlane) + ", " +
                             std::to_string(farPlane));
+  }
+
+private:
+  /// The pose and image size shared by both projections (not yet validated).
+  static Camera placed(Projection p, const Vec3& eye, const Vec3& target, const Vec3& up, int width, int height) {
+    Camera c;
+    c.projection = p;
+    c.eye = eye;
+    c.target = target;
+    c.up = up;
+    c.width = width;
+    c.height = height;
+    return c;
   }
 };
 
