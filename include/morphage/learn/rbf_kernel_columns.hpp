@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstddef>
 #include <list>
+#include <memory>
 #include <vector>
 
 #include "morphage/core/error.hpp"
@@ -51,7 +52,7 @@ public:
 
   /// K(:, i) as l floats.
   const float* column(Eigen::Index i) {
-    if (full_) return K_.data() + std::size_t(i) * std::size_t(l_);
+    if (full_) return K_.get() + std::size_t(i) * std::size_t(l_);
     if (present_[std::size_t(i)]) {
       lru_.splice(lru_.end(), lru_, slot_[std::size_t(i)]);  // most recently used at the back
       return lru_.back().values.data();
@@ -81,7 +82,8 @@ private:
   void buildFull() {
     // Dot products in column blocks (the lower triangle only, each block one product in its own
     // small buffer: no l x l double matrix), exponentials on that triangle, then mirrored.
-    K_.resize(std::size_t(l_) * std::size_t(l_));
+    // Not zero-filled: every entry is written below, by both threads (first-touch faults too).
+    K_.reset(new float[std::size_t(l_) * std::size_t(l_)]);
     const std::size_t L = std::size_t(l_);
     const Eigen::Index block = 64;
     const Eigen::Index nb = (l_ + block - 1) / block;
@@ -90,14 +92,18 @@ private:
       const Eigen::MatrixXd G = X_.middleRows(j0, h) * X_.middleRows(j0, w).transpose();  // h x w
       for (Eigen::Index jj = 0; jj < w; ++jj) {
         const Eigen::Index j = j0 + jj;
-        float* col = K_.data() + std::size_t(j) * L;
+        float* col = K_.get() + std::size_t(j) * L;
         col[j] = 1.0f;
         for (Eigen::Index i = j + 1; i < l_; ++i)
           col[i] = float(std::exp(-gamma_ * (sq_[i] + sq_[j] - 2 * G(i - j0, jj))));
       }
     });
-    for (std::size_t j = 0; j < L; ++j)
-      for (std::size_t i = j + 1; i < L; ++i) K_[i * L + j] = K_[j * L + i];
+    // Mirror: column i's rows above the diagonal from the lower triangle (exactly symmetric, as
+    // LIBSVM's Q); each column is written by one thread.
+    float* K = K_.get();
+    parallel_for<std::size_t>(1, L, [&](std::size_t i) {
+      for (std::size_t j = 0; j < i; ++j) K[i * L + j] = K[j * L + i];
+    });
     computed_ = std::size_t(l_);
   }
 
@@ -113,7 +119,7 @@ private:
   Eigen::Index l_;
   Eigen::VectorXd sq_;
   bool full_ = false;
-  std::vector<float> K_;
+  std::unique_ptr<float[]> K_;  // full mode: l x l, column-major
   std::size_t capacity_ = 0, computed_ = 0;
   std::list<Entry> lru_;
   std::vector<std::list<Entry>::iterator> slot_;
