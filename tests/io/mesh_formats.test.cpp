@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "support/parse_error_check.hpp"
 #include "support/test_support.hpp"
 
 using morphage::ParseError;
@@ -29,34 +30,10 @@ int runCapture(const std::string& cmd, std::string& out) {
   return rc;
 }
 
-/// A corrupt input and where its error must point: line (text) or byte offset (binary), or
-/// -1 to accept any position (the message must still carry one).
-struct Corrupt {
-  const char* what;
-  std::string data;
-  std::int64_t line;
-  std::int64_t byte;
-};
-
-/// Asserts that parsing throws ParseError whose position is the expected one and is part of
-/// the message.
+using Corrupt = CorruptCase;
 template <class Parse>
 void expectCorrupt(const Corrupt& c, Parse parse) {
-  INFO("case: " << c.what);
-  bool threw = false;
-  try {
-    parse(c.data);
-  } catch (const ParseError& e) {
-    threw = true;
-    const std::string msg = e.what();
-    INFO("message: " << msg);
-    CHECK((e.line() >= 1 || e.byteOffset() >= 0));
-    if (e.line() >= 1) CHECK(msg.find(e.file() + ":" + std::to_string(e.line()) + ":") != std::string::npos);
-    if (e.byteOffset() >= 0) CHECK(msg.find("byte " + std::to_string(e.byteOffset())) != std::string::npos);
-    if (c.line >= 0) CHECK(e.line() == c.line);
-    if (c.byte >= 0) CHECK(e.byteOffset() == c.byte);
-  }
-  CHECK(threw);
+  expectParseError(c, parse);
 }
 
 /// A random mesh with every attribute (fixed seed), double or float.

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "support/parse_error_check.hpp"
 #include "support/test_support.hpp"
 
 using morphage::Image;
@@ -24,27 +25,16 @@ int py(const std::string& code, const std::string& name) {
   return run("\"" + python() + "\" " + script);
 }
 
+/// A corrupt binary input and the byte offset its error must name (-1: any).
 struct Corrupt {
   const char* what;
   std::string data;
-  std::int64_t byte;  // expected byte offset, or -1 for any
+  std::int64_t byte;
 };
 
 template <class Parse>
 void expectCorrupt(const Corrupt& c, Parse parse) {
-  INFO("case: " << c.what);
-  bool threw = false;
-  try {
-    parse(c.data);
-  } catch (const ParseError& e) {
-    threw = true;
-    const std::string msg = e.what();
-    INFO("message: " << msg);
-    REQUIRE(e.byteOffset() >= 0);
-    CHECK(msg.find("byte " + std::to_string(e.byteOffset()) + ":") != std::string::npos);
-    if (c.byte >= 0) CHECK(e.byteOffset() == c.byte);
-  }
-  CHECK(threw);
+  expectParseError({c.what, c.data, -1, c.byte}, parse, true);
 }
 
 void putBE32(std::string& s, std::size_t at, std::uint32_t v) {
