@@ -1,7 +1,9 @@
 // Benchmarks of the model module (issue "Morphable models"): PCAModel builds at the thesis's
 // attribute-fitting size (773 samples x 39,954 = 3 x 13,318 dimensions) and at Basel Face Model
 // size (200 x 160,470), float64, against Eigen's BDCSVD of the same centred data in the same
-// binary; projection of 1,000 faces onto the 773-sample model.
+// binary; projection of 1,000 faces onto the 773-sample model. The third build argument picks the
+// kernels: 0 the defaults (morphage's AVX-512 products on processors that have them, then the
+// BLAS when linked), 1 without the AVX-512 products, so one run shows what they bring.
 //
 // Data: a random population with a decaying spectrum (s_i ~ exp(-i / 60) plus white noise of
 // 1e-3), offset by a mean of magnitude 100, generated once per size with morphage::Random.
@@ -13,6 +15,7 @@
 #include <Eigen/SVD>
 
 #include <cmath>
+#include <cstring>
 #include <map>
 
 namespace {
@@ -41,9 +44,17 @@ const RowMatrix& population(Eigen::Index m, Eigen::Index n) {
 
 void BM_PCAModelBuild(benchmark::State& state) {
   const RowMatrix& X = population(state.range(0), state.range(1));
+  morphage::PCABuildOptions opt;
+  opt.useAvx512 = state.range(2) == 0;
+  state.SetLabel(state.range(2) == 0 ? "default kernels" : "no AVX-512 kernels");
   for (auto _ : state) {
-    RowMatrix copy = X;  // buildInPlace centres its input
-    auto model = morphage::PCAModel<double>::buildInPlace(copy);
+    // The samples as columns (the memory of the row-major X), copied untimed: the build centres
+    // them and computes its basis into the same storage, as `morphage pca build` does.
+    state.PauseTiming();
+    Eigen::MatrixXd columns(X.cols(), X.rows());
+    std::memcpy(columns.data(), X.data(), std::size_t(X.size()) * sizeof(double));
+    state.ResumeTiming();
+    auto model = morphage::PCAModel<double>::buildFromColumnsInPlace(columns, opt);
     benchmark::DoNotOptimize(model.stddev().data());
   }
   state.counters["threads"] = morphage::parallelThreads();
@@ -77,7 +88,12 @@ void BM_PCAModelProject1000(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_PCAModelBuild)->Args({773, 39954})->Args({200, 160470})->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_PCAModelBuild)
+    ->Args({773, 39954, 0})
+    ->Args({773, 39954, 1})
+    ->Args({200, 160470, 0})
+    ->Args({200, 160470, 1})
+    ->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_EigenBDCSVD)->Args({773, 39954})->Args({200, 160470})->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_PCAModelProject1000)->Unit(benchmark::kMillisecond)->Iterations(3);
 

@@ -76,21 +76,23 @@ TEST_CASE("PCAModel: stddev and subspace equal an SVD of the centred data (Gram 
     Eigen::Index m, n;
     double decades;
   };
-  // Every entry point and both kernel sets (BLAS/LAPACK when this test is linked with
-  // morphage::blas, Eigen always) must give the SVD's answer.
-  const int variant = GENERATE(0, 1, 2, 3);
+  // Every entry point and every kernel set (the AVX-512 kernels on processors that have them,
+  // BLAS/LAPACK when this test is linked with morphage::blas, Eigen always) must give the SVD's
+  // answer: variants 0-2 take the default kernels, 3 Eigen's, 4 the BLAS (or Eigen) without AVX-512.
+  const int variant = GENERATE(0, 1, 2, 3, 4);
   for (const Case c : {Case{40, 150, 0.5}, Case{60, 200, 6.0}, Case{120, 50, 5.0}, Case{30, 30, 3.0}}) {
     CAPTURE(variant, c.m, c.n, c.decades);
     const RowMatrixd X = spectrumData(c.m, c.n, c.decades, 11 + std::uint64_t(c.m));
     const Reference ref = referenceSvd(X);
     PCABuildOptions opt;
     opt.useBlas = variant != 3;
+    opt.useAvx512 = variant < 3;
     RowMatrixd scratch = X;
     Eigen::MatrixXd columns = X.transpose();
-    const PCAModel<double> model = variant == 0   ? PCAModel<double>::build(X, opt)
+    const PCAModel<double> model = variant == 0 || variant == 4 ? PCAModel<double>::build(X, opt)
                                    : variant == 1 ? PCAModel<double>::buildInPlace(scratch, opt)
                                                   : PCAModel<double>::buildFromColumnsInPlace(columns, opt);
-    if (variant >= 2) CHECK(columns.size() == 0);  // its storage became the basis
+    if (variant == 2 || variant == 3) CHECK(columns.size() == 0);  // its storage became the basis
     const Eigen::Index rank = std::min(c.m - 1, c.n);
     REQUIRE(model.numComponents() == rank);
     REQUIRE(model.mean().isApprox(ref.mean, 1e-14));

@@ -14,10 +14,12 @@
 #include <limits>
 #include <numeric>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "morphage/core/error.hpp"
 #include "morphage/core/detail/blas.hpp"
+#include "morphage/core/detail/dense_avx512.hpp"
 #include "morphage/core/detail/large_buffer.hpp"
 #include "morphage/core/parallel_for.hpp"
 #include "morphage/core/progress.hpp"
@@ -49,6 +51,10 @@ struct PCABuildOptions {
   /// Use the BLAS/LAPACK backend when it is compiled in (MORPHAGE_USE_BLAS, the morphage::blas
   /// target); false forces Eigen's kernels.
   bool useBlas = true;
+  /// For double data on a processor with AVX-512, compute the Gram matrix and the basis with
+  /// morphage's own AVX-512 kernels (core/detail/dense_avx512.hpp), ahead of the BLAS: they run
+  /// at the vector width the processor has, whatever kernel the BLAS was pinned to.
+  bool useAvx512 = true;
   /// Progress and cancellation (stages "mean", "Gram matrix"/"covariance", "eigen", "basis").
   ProgressCallback progress;
 };
@@ -62,10 +68,19 @@ struct PCAKernels {
   using S = typename Mat::Scalar;
   using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
   bool blas = false;
+  bool avx512 = false;  // set only when S is double and avx512::supported()
 
   /// Y^T Y (lower triangle is what eigenDescending reads).
   Mat columnGram(const Eigen::Ref<const Mat>& Y) const {
     Mat G(Y.cols(), Y.cols());
+#if defined(MORPHAGE_HAVE_AVX512_KERNELS)
+    if constexpr (std::is_same<S, double>::value) {
+      if (avx512) {
+        avx512::gramLower(long(Y.cols()), long(Y.rows()), Y.data(), long(Y.outerStride()), G.data(), long(G.rows()));
+        return G;
+      }
+    }
+#endif
 #if defined(MORPHAGE_USE_BLAS)
     if constexpr (blas::blasAvailable<S>) {
       if (blas) {
@@ -81,6 +96,15 @@ struct PCAKernels {
   /// A B.
   Mat product(const Eigen::Ref<const Mat>& A, const Eigen::Ref<const Mat>& B) const {
     Mat C(A.rows(), B.cols());
+#if defined(MORPHAGE_HAVE_AVX512_KERNELS)
+    if constexpr (std::is_same<S, double>::value) {
+      if (avx512) {
+        avx512::gemm(long(A.rows()), long(B.cols()), long(A.cols()), A.data(), long(A.outerStride()), B.data(),
+                     long(B.outerStride()), C.data(), long(C.rows()));
+        return C;
+      }
+    }
+#endif
 #if defined(MORPHAGE_USE_BLAS)
     if constexpr (blas::blasAvailable<S>) {
       if (blas) {
@@ -479,15 +503,21 @@ PCAModel<Scalar> PCAModel<Scalar>::buildCore(Scalar* data, Index m, Index n, Mat
   // the sizes fit its 32-bit integers.
   const bool useBlas = detail::blas::blasAvailable<Scalar> && opt.useBlas &&
                        std::max(m, n) < Index(std::numeric_limits<int>::max());
+  const bool useAvx512 = std::is_same<Scalar, double>::value && opt.useAvx512 && detail::avx512::supported();
   detail::PCAKernels<Matrix> kernels;
   kernels.blas = useBlas;
+  kernels.avx512 = useAvx512;
   const double norm = opt.normalization == PCANormalization::Biased ? double(m) : double(m - 1);
 
   // G = X X^T (m x m) or C = X^T X (n x n), lower triangle. X is row-major, so its storage is
   // the column-major n x m matrix X^T.
   Matrix G(r, r);
   const char* stage = gram ? "Gram matrix" : "covariance";
-  if (useBlas) {
+  if (gram && useAvx512) {
+    reportProgress(cb, stage, 0, 1);
+    G = kernels.columnGram(Xt);
+    reportProgress(cb, stage, 1, 1);
+  } else if (useBlas) {
 #if defined(MORPHAGE_USE_BLAS)
     if constexpr (detail::blas::blasAvailable<Scalar>) {
       reportProgress(cb, stage, 0, 1);
@@ -570,7 +600,18 @@ PCAModel<Scalar> PCAModel<Scalar>::buildCore(Scalar* data, Index m, Index n, Mat
   if (gram) {
     const Matrix V = E.leftCols(k);
     E.resize(0, 0);
-    if (useBlas) {
+    if (useAvx512) {
+#if defined(MORPHAGE_HAVE_AVX512_KERNELS)
+      if constexpr (std::is_same<Scalar, double>::value) {
+        // In place: each block of rows is packed before the same rows of U are written.
+        const auto progress = [&](long done, long total) {
+          reportProgress(cb, "basis", std::size_t(done), std::size_t(total));
+        };
+        detail::avx512::gemm(long(n), long(k), long(m), Xt.data(), long(n), V.data(), long(m), Xt.data(), long(n),
+                             progress);
+      }
+#endif
+    } else if (useBlas) {
 #if defined(MORPHAGE_USE_BLAS)
       if constexpr (detail::blas::blasAvailable<Scalar>) {
         // One threaded GEMM per panel, small enough to report progress.

@@ -1,0 +1,227 @@
+/// \file dense_avx512.hpp
+/// Double-precision matrix products for AVX-512 processors, chosen at run time: the two products
+/// that dominate a PCA build (the Gram matrix X X^T and the basis X^T V). They exist because a BLAS
+/// is often pinned to narrower kernels (OPENBLAS_CORETYPE=Haswell on AMD Zen 4/5, where old
+/// OpenBLAS builds misbehave) and Eigen compiled for baseline x86-64 uses SSE2; on an AVX-512 core
+/// these run about 1.7 times faster than the AVX2 kernels.
+///
+/// Blocking follows the BLIS/Goto scheme: operands are packed into k-major slivers of 8 doubles
+/// (64-byte aligned), and a 24 x 8 register tile (24 zmm accumulators) is updated by a rank-kc
+/// product per call. Every entry of a result is summed by one thread in a fixed order, so results
+/// do not depend on the thread count. Off x86-64 GCC/Clang, `supported()` is false.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdlib>
+#include <functional>
+#include <memory>
+#include <new>
+
+#include "morphage/core/parallel_for.hpp"
+
+#if (defined(__x86_64__) || defined(_M_X64)) && (defined(__GNUC__) || defined(__clang__)) && \
+    !defined(MORPHAGE_NO_AVX512)
+#define MORPHAGE_HAVE_AVX512_KERNELS 1
+#include <immintrin.h>
+#define MORPHAGE_TARGET_AVX512 __attribute__((target("avx512f")))
+#endif
+
+namespace morphage {
+namespace detail {
+namespace avx512 {
+
+/// True when the kernels are compiled in and the processor and OS support AVX-512F.
+inline bool supported() noexcept {
+#if defined(MORPHAGE_HAVE_AVX512_KERNELS)
+  static const bool yes = __builtin_cpu_supports("avx512f");
+  return yes;
+#else
+  return false;
+#endif
+}
+
+#if defined(MORPHAGE_HAVE_AVX512_KERNELS)
+
+constexpr long kMR = 24;   // register tile rows: three zmm of 8 doubles
+constexpr long kNR = 8;    // register tile columns
+constexpr long kKC = 256;  // depth of one packed block: a B sliver (kc x 8) stays in L1
+
+/// A 64-byte aligned scratch buffer owned by the calling thread, grown on demand.
+inline double* threadScratch(std::size_t doubles) {
+  struct Freer {
+    void operator()(double* p) const noexcept { std::free(p); }
+  };
+  thread_local std::unique_ptr<double, Freer> buffer;
+  thread_local std::size_t capacity = 0;
+  if (doubles > capacity) {
+    buffer.reset();
+    const std::size_t bytes = (doubles * sizeof(double) + 63) / 64 * 64;
+    auto* p = static_cast<double*>(std::aligned_alloc(64, bytes));
+    if (!p) throw std::bad_alloc();
+    buffer.reset(p);
+    capacity = doubles;
+  }
+  return buffer.get();
+}
+
+inline __mmask8 rowMask(long rows) noexcept {
+  return rows >= 8 ? __mmask8(0xFF) : rows <= 0 ? __mmask8(0) : __mmask8((1u << rows) - 1u);
+}
+
+/// C[0:mr, 0:nr] (=|+=) sum_p a(p) b(p)^T over kc steps: a(p) is 24 doubles read as three groups of
+/// 8 at a0, a1, a2 (advancing by `as` per step), b(p) the 8 doubles at b + 8 p. Edges (mr < 24, nr
+/// < 8) are handled with masks; the packed operands are zero-padded there.
+MORPHAGE_TARGET_AVX512 inline void microKernel(long kc, const double* a0, const double* a1, const double* a2, long as,
+                                               const double* b, double* c, long ldc, long mr, long nr,
+                                               bool accumulate) {
+  __m512d x0[kNR], x1[kNR], x2[kNR];
+#pragma GCC unroll 8
+  for (int j = 0; j < kNR; ++j) x0[j] = x1[j] = x2[j] = _mm512_setzero_pd();
+  for (long p = 0; p < kc; ++p) {
+    const __m512d u0 = _mm512_load_pd(a0), u1 = _mm512_load_pd(a1), u2 = _mm512_load_pd(a2);
+#pragma GCC unroll 8
+    for (int j = 0; j < kNR; ++j) {
+      const __m512d v = _mm512_set1_pd(b[j]);
+      x0[j] = _mm512_fmadd_pd(u0, v, x0[j]);
+      x1[j] = _mm512_fmadd_pd(u1, v, x1[j]);
+      x2[j] = _mm512_fmadd_pd(u2, v, x2[j]);
+    }
+    a0 += as;
+    a1 += as;
+    a2 += as;
+    b += kNR;
+  }
+  const __mmask8 m0 = rowMask(mr), m1 = rowMask(mr - 8), m2 = rowMask(mr - 16);
+#pragma GCC unroll 8
+  for (int j = 0; j < kNR; ++j) {
+    if (j >= nr) break;
+    double* cj = c + j * ldc;
+    if (accumulate) {
+      x0[j] = _mm512_add_pd(x0[j], _mm512_maskz_loadu_pd(m0, cj));
+      x1[j] = _mm512_add_pd(x1[j], _mm512_maskz_loadu_pd(m1, cj + 8));
+      x2[j] = _mm512_add_pd(x2[j], _mm512_maskz_loadu_pd(m2, cj + 16));
+    }
+    _mm512_mask_storeu_pd(cj, m0, x0[j]);
+    _mm512_mask_storeu_pd(cj + 8, m1, x1[j]);
+    _mm512_mask_storeu_pd(cj + 16, m2, x2[j]);
+  }
+}
+
+/// Packs rows [i0, i0 + rows) of the column-major A (lda), all k columns, into slivers of 24 rows:
+/// sliver s holds, for p = 0..k-1, the 24 doubles A(i0 + 24 s + 0..23, p) (zero-padded).
+MORPHAGE_TARGET_AVX512 inline void packRows24(const double* A, long lda, long i0, long rows, long k, double* dst) {
+  for (long s = 0; s * kMR < rows; ++s) {
+    const long r = std::min(kMR, rows - s * kMR);
+    const __mmask8 m0 = rowMask(r), m1 = rowMask(r - 8), m2 = rowMask(r - 16);
+    const double* src = A + i0 + s * kMR;
+    double* d = dst + s * kMR * k;
+    for (long p = 0; p < k; ++p, src += lda, d += kMR) {
+      _mm512_store_pd(d, _mm512_maskz_loadu_pd(m0, src));
+      _mm512_store_pd(d + 8, _mm512_maskz_loadu_pd(m1, src + 8));
+      _mm512_store_pd(d + 16, _mm512_maskz_loadu_pd(m2, src + 16));
+    }
+  }
+}
+
+/// Packs columns [j0, j0 + 8) of rows [p0, p0 + kc) of the column-major B (ldb) into one sliver:
+/// for p = 0..kc-1, the 8 doubles B(p0 + p, j0 + 0..7), zero-padded past column `cols`.
+inline void packColumns8(const double* B, long ldb, long p0, long kc, long j0, long cols, double* dst) {
+  const long w = std::min(kNR, cols - j0);
+  for (long j = 0; j < kNR; ++j) {
+    double* d = dst + j;
+    if (j < w) {
+      const double* src = B + p0 + (j0 + j) * ldb;
+      for (long p = 0; p < kc; ++p) d[p * kNR] = src[p];
+    } else {
+      for (long p = 0; p < kc; ++p) d[p * kNR] = 0.0;
+    }
+  }
+}
+
+/// C (m x n) = A (m x k) B (k x n), all column-major. C may be the leading n columns of A's own
+/// storage (C == A, ldc == lda, n <= k): each block of rows of A is packed before the same rows of
+/// C are written, and no other block reads them, so the product can overwrite its input.
+/// `between(done, m)`, when set, is called on the calling thread between rounds of row blocks
+/// (progress; it may throw to cancel, leaving C partly written).
+MORPHAGE_TARGET_AVX512 inline void gemm(long m, long n, long k, const double* A, long lda, const double* B, long ldb,
+                                        double* C, long ldc, const std::function<void(long, long)>& between = nullptr) {
+  if (m <= 0 || n <= 0) return;
+  if (k <= 0) {
+    for (long j = 0; j < n; ++j) std::fill(C + j * ldc, C + j * ldc + m, 0.0);
+    return;
+  }
+  // B packed once, whole: ceil(n / 8) slivers of k x 8, each split into kc-deep chunks.
+  const long nSlivers = (n + kNR - 1) / kNR;
+  const long kBlocks = (k + kKC - 1) / kKC;
+  const long kc0 = (k + kBlocks - 1) / kBlocks;  // balanced block depth
+  std::unique_ptr<double, void (*)(void*)> packedB(
+      static_cast<double*>(std::aligned_alloc(64, std::size_t(nSlivers * kNR * k) * sizeof(double) + 64)), std::free);
+  if (!packedB) throw std::bad_alloc();
+  double* Bp = packedB.get();
+  parallel_for(0L, nSlivers, [&](long s) { packColumns8(B, ldb, 0, k, s * kNR, n, Bp + s * kNR * k); });
+
+  // Row blocks of C: 144 rows (six slivers) per block; a block's packed A is 144 x k.
+  constexpr long kMC = 6 * kMR;
+  const long mBlocks = (m + kMC - 1) / kMC;
+  const long rounds = between ? std::min(mBlocks, 10L) : 1L;
+  for (long round = 0; round < rounds; ++round) {
+    if (between) between(std::min(m, mBlocks * round / rounds * kMC), m);
+    parallel_for(mBlocks * round / rounds, mBlocks * (round + 1) / rounds, [&](long blk) {
+      const long i0 = blk * kMC, rows = std::min(kMC, m - i0);
+      double* Ap = threadScratch(std::size_t(kMC * k));
+      packRows24(A, lda, i0, rows, k, Ap);
+      for (long q = 0; q < kBlocks; ++q) {
+        const long p0 = q * kc0, kc = std::min(kc0, k - p0);
+        for (long s = 0; s < nSlivers; ++s) {
+          const double* b = Bp + s * kNR * k + p0 * kNR;
+          const long nr = std::min(kNR, n - s * kNR);
+          for (long t = 0; t * kMR < rows; ++t) {
+            const double* a = Ap + t * kMR * k + p0 * kMR;
+            microKernel(kc, a, a + 8, a + 16, kMR, b, C + i0 + t * kMR + s * kNR * ldc, ldc,
+                        std::min(kMR, rows - t * kMR), nr, q > 0);
+          }
+        }
+      }
+    });
+  }
+}
+
+/// Lower triangle (with the 24 x 8 tiles that cross the diagonal written whole) of the n x n C =
+/// A^T A, A column-major k x n (k long: the samples' dimension, n the sample count).
+MORPHAGE_TARGET_AVX512 inline void gramLower(long n, long k, const double* A, long lda, double* C, long ldc) {
+  if (n <= 0) return;
+  // Slivers of 8 columns; padded to whole 24-row tiles so a tile's three groups always exist.
+  const long tiles = (n + kMR - 1) / kMR;
+  const long slivers = tiles * (kMR / kNR);
+  constexpr long kc0 = 384;
+  std::unique_ptr<double, void (*)(void*)> packed(
+      static_cast<double*>(std::aligned_alloc(64, std::size_t(slivers * kNR * kc0) * sizeof(double) + 64)), std::free);
+  if (!packed) throw std::bad_alloc();
+  double* P = packed.get();
+  if (k <= 0) {
+    for (long j = 0; j < n; ++j) std::fill(C + j * ldc + j, C + j * ldc + n, 0.0);
+    return;
+  }
+  const long colSlivers = (n + kNR - 1) / kNR;
+  for (long p0 = 0; p0 < k; p0 += kc0) {
+    const long kc = std::min(kc0, k - p0);
+    // The same packed block serves as both operands: a tile's 24 rows are three 8-column slivers.
+    parallel_for(0L, slivers, [&](long s) { packColumns8(A, lda, p0, kc, s * kNR, n, P + s * kNR * kc); });
+    parallel_for(0L, tiles, [&](long t) {
+      const long mr = std::min(kMR, n - t * kMR);
+      const double* a = P + t * (kMR / kNR) * kNR * kc;
+      const long lastSliver = std::min(colSlivers, (t * kMR + mr + kNR - 1) / kNR);
+      for (long s = 0; s < lastSliver; ++s) {
+        microKernel(kc, a, a + kNR * kc, a + 2 * kNR * kc, kNR, P + s * kNR * kc, C + t * kMR + s * kNR * ldc, ldc, mr,
+                    std::min(kNR, n - s * kNR), p0 > 0);
+      }
+    });
+  }
+}
+
+#endif  // MORPHAGE_HAVE_AVX512_KERNELS
+
+}  // namespace avx512
+}  // namespace detail
+}  // namespace morphage
