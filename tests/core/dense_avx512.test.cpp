@@ -43,7 +43,7 @@ double productError(const Eigen::MatrixXd& C, const Eigen::MatrixXd& A, const Ei
 
 }  // namespace
 
-TEST_CASE("avx512::gemm and gramLower equal a brute-force product at every edge", "[core][avx512]") {
+TEST_CASE("avx512::gemm, gemmTransposedA and gramLower equal a brute-force product at every edge", "[core][avx512]") {
   namespace avx = morphage::detail::avx512;
   if (!avx::supported()) {
     WARN("this processor has no AVX-512F: nothing to check");
@@ -53,9 +53,10 @@ TEST_CASE("avx512::gemm and gramLower equal a brute-force product at every edge"
   struct Size {
     Eigen::Index m, n, k;
   };
-  // Tile edges (24 x 8), block edges (144 rows, 256/384 deep) and degenerate sizes.
+  // Tile edges (24 x 8), block edges (144 rows, 256/384 deep, 128-column chunks) and degenerate
+  // sizes.
   const Size sizes[] = {{1, 1, 1},    {24, 8, 1},   {25, 9, 2},    {23, 7, 255}, {144, 16, 256}, {145, 17, 257},
-                        {289, 3, 513}, {7, 40, 769}, {300, 33, 100}, {48, 24, 385}, {0, 5, 3},      {5, 0, 3}};
+                        {289, 3, 513}, {7, 40, 769}, {300, 33, 100}, {48, 24, 385}, {50, 200, 400}, {0, 5, 3}, {5, 0, 3}};
   for (const Size s : sizes) {
     CAPTURE(s.m, s.n, s.k);
     // Leading dimensions larger than the sizes, and a guard value around the result.
@@ -66,6 +67,26 @@ TEST_CASE("avx512::gemm and gramLower equal a brute-force product at every edge"
     const double bound = double(std::max<Eigen::Index>(s.k, 1)) * 0x1p-53;
     CHECK(productError(C, A, B, s.m, s.n, s.k, false) < bound);
     CHECK((C.bottomRows(5).array() == 7.0).all());
+
+    // The same product from A's transpose (a k x m column-major At, the projection's form).
+    const Eigen::MatrixXd At = A.topRows(s.m).transpose();
+    Eigen::MatrixXd Ct = Eigen::MatrixXd::Constant(s.m + 5, s.n, 7.0);
+    avx::gemmTransposedA(long(s.m), long(s.n), long(s.k), At.data(), long(At.rows()), B.data(), long(B.rows()),
+                         Ct.data(), long(Ct.rows()));
+    CHECK(productError(Ct, A, B, s.m, s.n, s.k, false) < bound);
+    CHECK((Ct.bottomRows(5).array() == 7.0).all());
+    // With a row offset subtracted while packing B: bit-identical to centring B first.
+    if (s.k > 0) {
+      const Eigen::VectorXd offset = gaussian(s.k, 1, rng);
+      Eigen::MatrixXd Bc = B;
+      Bc.topRows(s.k).colwise() -= offset;
+      Eigen::MatrixXd Co(s.m, s.n), Cc(s.m, s.n);
+      avx::gemmTransposedA(long(s.m), long(s.n), long(s.k), At.data(), long(At.rows()), B.data(), long(B.rows()),
+                           Co.data(), long(s.m), offset.data());
+      avx::gemmTransposedA(long(s.m), long(s.n), long(s.k), At.data(), long(At.rows()), Bc.data(), long(Bc.rows()),
+                           Cc.data(), long(s.m));
+      CHECK(Co == Cc);
+    }
 
     // Gram of a k x m matrix (m columns): lower triangle of A^T A.
     const Eigen::MatrixXd D = gaussian(s.k + 4, s.m, rng);

@@ -284,6 +284,20 @@ public:
         C.row(r) = leastSquares(Y.row(r).transpose().template cast<Scalar>() - mean_).transpose();
       return C;
     }
+#if defined(MORPHAGE_HAVE_AVX512_KERNELS)
+    if constexpr (std::is_same<Scalar, double>::value) {
+      if (detail::avx512::supported() && C.size() > 0) {
+        // C^T = U^T (Y - 1 mean^T)^T: Y's row-major storage is Y^T column-major and C's is C^T;
+        // the mean is subtracted as Y is packed, so there is no centred copy of Y.
+        const Eigen::Ref<const RowMatrix, 0, Eigen::OuterStride<>> Yr(Y.template cast<Scalar>());
+        detail::avx512::gemmTransposedA(long(C.cols()), long(C.rows()), long(Yr.cols()), basis_.data(),
+                                        long(basis_.rows()), Yr.data(), long(Yr.outerStride()), C.data(),
+                                        long(C.cols()), mean_.data());
+        C.array().rowwise() /= stddev_.transpose().array();
+        return C;
+      }
+    }
+#endif
     RowMatrix D = Y.template cast<Scalar>();
     D.rowwise() -= mean_.transpose();
     C.noalias() = D * basis_;

@@ -125,14 +125,20 @@ MORPHAGE_TARGET_AVX512 inline void packRows24(const double* A, long lda, long i0
 }
 
 /// Packs columns [j0, j0 + 8) of rows [p0, p0 + kc) of the column-major B (ldb) into one sliver:
-/// for p = 0..kc-1, the 8 doubles B(p0 + p, j0 + 0..7), zero-padded past column `cols`.
-inline void packColumns8(const double* B, long ldb, long p0, long kc, long j0, long cols, double* dst) {
+/// for p = 0..kc-1, the 8 doubles B(p0 + p, j0 + 0..7), zero-padded past column `cols`. With
+/// `rowOffset`, B(p, j) - rowOffset[p] is packed instead (centring on the fly, same rounding).
+inline void packColumns8(const double* B, long ldb, long p0, long kc, long j0, long cols, double* dst,
+                         const double* rowOffset = nullptr) {
   const long w = std::min(kNR, cols - j0);
   for (long j = 0; j < kNR; ++j) {
     double* d = dst + j;
     if (j < w) {
       const double* src = B + p0 + (j0 + j) * ldb;
-      for (long p = 0; p < kc; ++p) d[p * kNR] = src[p];
+      if (rowOffset) {
+        for (long p = 0; p < kc; ++p) d[p * kNR] = src[p] - rowOffset[p0 + p];
+      } else {
+        for (long p = 0; p < kc; ++p) d[p * kNR] = src[p];
+      }
     } else {
       for (long p = 0; p < kc; ++p) d[p * kNR] = 0.0;
     }
@@ -187,6 +193,65 @@ MORPHAGE_TARGET_AVX512 inline void gemm(long m, long n, long k, const double* A,
   }
 }
 
+/// Packs rows [i0, i0 + rows) of A = At^T, depth [p0, p0 + kc), into slivers of 24 rows like
+/// packRows24, where At is column-major (k x m, ldat): A(i, p) = At(p, i), a column of At per row.
+inline void packTransposedRows24(const double* At, long ldat, long i0, long rows, long p0, long kc, double* dst) {
+  for (long s = 0; s * kMR < rows; ++s) {
+    double* d = dst + s * kMR * kc;
+    for (long r = 0; r < kMR; ++r) {
+      const long i = s * kMR + r;
+      if (i < rows) {
+        const double* src = At + p0 + (i0 + i) * ldat;
+        for (long p = 0; p < kc; ++p) d[p * kMR + r] = src[p];
+      } else {
+        for (long p = 0; p < kc; ++p) d[p * kMR + r] = 0.0;
+      }
+    }
+  }
+}
+
+/// C (m x n) = At^T B with At column-major k x m (so A = At^T is m x k) and B column-major k x n:
+/// the projection of many samples onto a basis (U^T D with D one sample per column), where k is
+/// long. Blocked over the depth: per block of kc, B is packed once and shared by the threads,
+/// which take the 144-row blocks of C. `bRowOffset` (k), when given, is subtracted from every
+/// column of B as it is packed: U^T (D - mean 1^T) without a centred copy of D.
+MORPHAGE_TARGET_AVX512 inline void gemmTransposedA(long m, long n, long k, const double* At, long ldat,
+                                                   const double* B, long ldb, double* C, long ldc,
+                                                   const double* bRowOffset = nullptr) {
+  if (m <= 0 || n <= 0) return;
+  if (k <= 0) {
+    for (long j = 0; j < n; ++j) std::fill(C + j * ldc, C + j * ldc + m, 0.0);
+    return;
+  }
+  constexpr long kc0 = 384, kMC = 6 * kMR;
+  const long nSlivers = (n + kNR - 1) / kNR;
+  const long mBlocks = (m + kMC - 1) / kMC;
+  constexpr long kChunk = 16;
+  const long nChunks = (nSlivers + kChunk - 1) / kChunk;
+  std::unique_ptr<double, void (*)(void*)> packedB(
+      static_cast<double*>(std::aligned_alloc(64, std::size_t(nSlivers * kNR * kc0) * sizeof(double) + 64)), std::free);
+  if (!packedB) throw std::bad_alloc();
+  double* Bp = packedB.get();
+  for (long p0 = 0; p0 < k; p0 += kc0) {
+    const long kc = std::min(kc0, k - p0);
+    parallel_for(0L, nSlivers,
+                 [&](long s) { packColumns8(B, ldb, p0, kc, s * kNR, n, Bp + s * kNR * kc, bRowOffset); });
+    // Work units of one row block x up to 16 slivers (128 columns), so few rows still split.
+    parallel_for(0L, mBlocks * nChunks, [&](long unit) {
+      const long blk = unit / nChunks, s0 = (unit % nChunks) * kChunk, s1 = std::min(nSlivers, s0 + kChunk);
+      const long i0 = blk * kMC, rows = std::min(kMC, m - i0);
+      double* Ap = threadScratch(std::size_t(kMC * kc0));
+      packTransposedRows24(At, ldat, i0, rows, p0, kc, Ap);
+      for (long s = s0; s < s1; ++s)
+        for (long t = 0; t * kMR < rows; ++t) {
+          const double* a = Ap + t * kMR * kc;
+          microKernel(kc, a, a + 8, a + 16, kMR, Bp + s * kNR * kc, C + i0 + t * kMR + s * kNR * ldc, ldc,
+                      std::min(kMR, rows - t * kMR), std::min(kNR, n - s * kNR), p0 > 0);
+        }
+    });
+  }
+}
+
 /// Lower triangle (with the 24 x 8 tiles that cross the diagonal written whole) of the n x n C =
 /// A^T A, A column-major k x n (k long: the samples' dimension, n the sample count).
 MORPHAGE_TARGET_AVX512 inline void gramLower(long n, long k, const double* A, long lda, double* C, long ldc) {
@@ -204,18 +269,25 @@ MORPHAGE_TARGET_AVX512 inline void gramLower(long n, long k, const double* A, lo
     return;
   }
   const long colSlivers = (n + kNR - 1) / kNR;
+  constexpr long kTilesPerBlock = 6, kChunk = 16;
+  const long blocks = (tiles + kTilesPerBlock - 1) / kTilesPerBlock, chunks = (colSlivers + kChunk - 1) / kChunk;
   for (long p0 = 0; p0 < k; p0 += kc0) {
     const long kc = std::min(kc0, k - p0);
     // The same packed block serves as both operands: a tile's 24 rows are three 8-column slivers.
     parallel_for(0L, slivers, [&](long s) { packColumns8(A, lda, p0, kc, s * kNR, n, P + s * kNR * kc); });
-    parallel_for(0L, tiles, [&](long t) {
-      const long mr = std::min(kMR, n - t * kMR);
-      const double* a = P + t * (kMR / kNR) * kNR * kc;
-      const long lastSliver = std::min(colSlivers, (t * kMR + mr + kNR - 1) / kNR);
-      for (long s = 0; s < lastSliver; ++s) {
-        microKernel(kc, a, a + kNR * kc, a + 2 * kNR * kc, kNR, P + s * kNR * kc, C + t * kMR + s * kNR * ldc, ldc, mr,
-                    std::min(kNR, n - s * kNR), p0 > 0);
-      }
+    // Work units: a block of six tiles (144 rows, whose packed rows stay in L2) times a chunk of
+    // 16 column slivers, each sliver reused from L1 across the block's tiles; units past the
+    // diagonal are empty, the rest cost about the same, so the threads stay balanced.
+    parallel_for(0L, blocks * chunks, [&](long unit) {
+      const long blk = unit / chunks, s0 = (unit % chunks) * kChunk;
+      const long t0 = blk * kTilesPerBlock, t1 = std::min(tiles, t0 + kTilesPerBlock);
+      const long s1 = std::min({colSlivers, s0 + kChunk, (std::min(n, t1 * kMR) + kNR - 1) / kNR});
+      for (long s = s0; s < s1; ++s)
+        for (long t = std::max(t0, s * kNR / kMR); t < t1; ++t) {  // tiles that reach column 8 s
+          const double* a = P + t * (kMR / kNR) * kNR * kc;
+          microKernel(kc, a, a + kNR * kc, a + 2 * kNR * kc, kNR, P + s * kNR * kc, C + t * kMR + s * kNR * ldc,
+                      ldc, std::min(kMR, n - t * kMR), std::min(kNR, n - s * kNR), p0 > 0);
+        }
     });
   }
 }
