@@ -41,14 +41,18 @@ double productError(const Eigen::MatrixXd& C, const Eigen::MatrixXd& A, const Ei
   return worst;
 }
 
+/// False (with a warning in the report) on processors without AVX-512F: nothing to check there.
+bool processorHasAvx512() {
+  if (morphage::detail::avx512::supported()) return true;
+  WARN("this processor has no AVX-512F: nothing to check");
+  return false;
+}
+
 }  // namespace
 
 TEST_CASE("avx512::gemm, gemmTransposedA and gramLower equal a brute-force product at every edge", "[core][avx512]") {
   namespace avx = morphage::detail::avx512;
-  if (!avx::supported()) {
-    WARN("this processor has no AVX-512F: nothing to check");
-    return;
-  }
+  if (!processorHasAvx512()) return;
   morphage::Random rng(20261213);
   struct Size {
     Eigen::Index m, n, k;
@@ -100,10 +104,7 @@ TEST_CASE("avx512::gemm, gemmTransposedA and gramLower equal a brute-force produ
 
 TEST_CASE("avx512::gemm: zero depth gives zeros; in place overwrites its input correctly", "[core][avx512]") {
   namespace avx = morphage::detail::avx512;
-  if (!avx::supported()) {
-    WARN("this processor has no AVX-512F: nothing to check");
-    return;
-  }
+  if (!processorHasAvx512()) return;
   morphage::Random rng(5);
   Eigen::MatrixXd C = Eigen::MatrixXd::Constant(10, 4, 3.0);
   avx::gemm(10, 4, 0, nullptr, 10, nullptr, 1, C.data(), 10);
