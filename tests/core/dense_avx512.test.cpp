@@ -111,7 +111,7 @@ TEST_CASE("avx512::gemm: zero depth gives zeros; in place overwrites its input c
   CHECK((C.array() == 0.0).all());
 
   // The PCA basis: U = X V written over the first columns of X (n x m, n = 1000 rows over
-  // several 144-row blocks), with progress reported between rounds.
+  // several 144-row blocks), with progress reported as blocks finish.
   const Eigen::MatrixXd X0 = gaussian(1000, 77, rng), V = gaussian(77, 70, rng);
   Eigen::MatrixXd X = X0;
   long calls = 0, last = -1;
@@ -122,8 +122,9 @@ TEST_CASE("avx512::gemm: zero depth gives zeros; in place overwrites its input c
     last = done;
     ++calls;
   });
-  CHECK(calls > 1);
+  CHECK(calls >= 1);
   CHECK(increasing);
+  CHECK(last == 1000);  // the last report is the whole
   CHECK(productError(X, X0, V, 1000, 70, 77, false) < 77 * 0x1p-53);
   CHECK(X.rightCols(7) == X0.rightCols(7));  // columns past the result are left alone
 

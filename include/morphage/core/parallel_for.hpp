@@ -44,6 +44,16 @@ void parallel_for(Index begin, Index end, Body&& body, Index grain = Index(1)) {
   for (Index i = begin; i < end; ++i) body(i);
 }
 
+/// True on the thread that called the innermost enclosing parallel_for (inside its body) or
+/// outside any: where a body may report progress to a caller that is not thread-safe.
+inline bool onCallingThread() noexcept {
+#if defined(_OPENMP)
+  return omp_get_thread_num() == 0;
+#else
+  return true;
+#endif
+}
+
 /// Number of threads parallel_for may use.
 inline int parallelThreads() noexcept {
 #if defined(_OPENMP)

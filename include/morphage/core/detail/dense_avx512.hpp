@@ -12,6 +12,7 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <cstdlib>
 #include <functional>
@@ -127,29 +128,49 @@ MORPHAGE_TARGET_AVX512 inline void packRows24(const double* A, long lda, long i0
 /// Packs columns [j0, j0 + 8) of rows [p0, p0 + kc) of the column-major B (ldb) into one sliver:
 /// for p = 0..kc-1, the 8 doubles B(p0 + p, j0 + 0..7), zero-padded past column `cols`. With
 /// `rowOffset`, B(p, j) - rowOffset[p] is packed instead (centring on the fly, same rounding).
-inline void packColumns8(const double* B, long ldb, long p0, long kc, long j0, long cols, double* dst,
-                         const double* rowOffset = nullptr) {
+/// Eight rows at a time go through an 8 x 8 transpose in registers.
+MORPHAGE_TARGET_AVX512 inline void packColumns8(const double* B, long ldb, long p0, long kc, long j0, long cols,
+                                                double* dst, const double* rowOffset = nullptr) {
   const long w = std::min(kNR, cols - j0);
-  for (long j = 0; j < kNR; ++j) {
-    double* d = dst + j;
-    if (j < w) {
-      const double* src = B + p0 + (j0 + j) * ldb;
-      if (rowOffset) {
-        for (long p = 0; p < kc; ++p) d[p * kNR] = src[p] - rowOffset[p0 + p];
-      } else {
-        for (long p = 0; p < kc; ++p) d[p * kNR] = src[p];
-      }
-    } else {
-      for (long p = 0; p < kc; ++p) d[p * kNR] = 0.0;
+  const double* src[kNR];
+  for (long j = 0; j < kNR; ++j) src[j] = j < w ? B + p0 + (j0 + j) * ldb : nullptr;
+  long p = 0;
+  for (; p + 8 <= kc; p += 8) {
+    const __m512d off = rowOffset ? _mm512_loadu_pd(rowOffset + p0 + p) : _mm512_setzero_pd();
+    __m512d r[8];
+#pragma GCC unroll 8
+    for (int j = 0; j < 8; ++j) r[j] = src[j] ? _mm512_sub_pd(_mm512_loadu_pd(src[j] + p), off) : _mm512_setzero_pd();
+    // r[j] holds column j at rows p..p+7; out[i] must hold row p+i across the 8 columns. (The
+    // all-lanes maskz forms: the plain intrinsics trip GCC 12's -Wmaybe-uninitialized.)
+    const __mmask8 all = 0xFF;
+    __m512d t[8];
+#pragma GCC unroll 4
+    for (int j = 0; j < 8; j += 2) {
+      t[j] = _mm512_maskz_unpacklo_pd(all, r[j], r[j + 1]);      // rows 0 2 4 6 of columns j, j+1
+      t[j + 1] = _mm512_maskz_unpackhi_pd(all, r[j], r[j + 1]);  // rows 1 3 5 7
+    }
+    for (int odd = 0; odd < 2; ++odd) {
+      const __m512d s0 = _mm512_maskz_shuffle_f64x2(all, t[odd], t[2 + odd], _MM_SHUFFLE(2, 0, 2, 0));
+      const __m512d s1 = _mm512_maskz_shuffle_f64x2(all, t[odd], t[2 + odd], _MM_SHUFFLE(3, 1, 3, 1));
+      const __m512d s2 = _mm512_maskz_shuffle_f64x2(all, t[4 + odd], t[6 + odd], _MM_SHUFFLE(2, 0, 2, 0));
+      const __m512d s3 = _mm512_maskz_shuffle_f64x2(all, t[4 + odd], t[6 + odd], _MM_SHUFFLE(3, 1, 3, 1));
+      double* d = dst + (p + odd) * kNR;
+      _mm512_store_pd(d, _mm512_maskz_shuffle_f64x2(all, s0, s2, _MM_SHUFFLE(2, 0, 2, 0)));            // row 0 (1)
+      _mm512_store_pd(d + 4 * kNR, _mm512_maskz_shuffle_f64x2(all, s0, s2, _MM_SHUFFLE(3, 1, 3, 1)));  // row 4 (5)
+      _mm512_store_pd(d + 2 * kNR, _mm512_maskz_shuffle_f64x2(all, s1, s3, _MM_SHUFFLE(2, 0, 2, 0)));  // row 2 (3)
+      _mm512_store_pd(d + 6 * kNR, _mm512_maskz_shuffle_f64x2(all, s1, s3, _MM_SHUFFLE(3, 1, 3, 1)));  // row 6 (7)
     }
   }
+  for (; p < kc; ++p)
+    for (long j = 0; j < kNR; ++j)
+      dst[p * kNR + j] = src[j] ? src[j][p] - (rowOffset ? rowOffset[p0 + p] : 0.0) : 0.0;
 }
 
 /// C (m x n) = A (m x k) B (k x n), all column-major. C may be the leading n columns of A's own
 /// storage (C == A, ldc == lda, n <= k): each block of rows of A is packed before the same rows of
 /// C are written, and no other block reads them, so the product can overwrite its input.
-/// `between(done, m)`, when set, is called on the calling thread between rounds of row blocks
-/// (progress; it may throw to cancel, leaving C partly written).
+/// `between(done, m)`, when set, is called on the calling thread as row blocks finish and once
+/// at the end with done == m (progress; it may throw to cancel, leaving C partly written).
 MORPHAGE_TARGET_AVX512 inline void gemm(long m, long n, long k, const double* A, long lda, const double* B, long ldb,
                                         double* C, long ldc, const std::function<void(long, long)>& between = nullptr) {
   if (m <= 0 || n <= 0) return;
@@ -170,27 +191,38 @@ MORPHAGE_TARGET_AVX512 inline void gemm(long m, long n, long k, const double* A,
   // Row blocks of C: 144 rows (six slivers) per block; a block's packed A is 144 x k.
   constexpr long kMC = 6 * kMR;
   const long mBlocks = (m + kMC - 1) / kMC;
-  const long rounds = between ? std::min(mBlocks, 10L) : 1L;
-  for (long round = 0; round < rounds; ++round) {
-    if (between) between(std::min(m, mBlocks * round / rounds * kMC), m);
-    parallel_for(mBlocks * round / rounds, mBlocks * (round + 1) / rounds, [&](long blk) {
-      const long i0 = blk * kMC, rows = std::min(kMC, m - i0);
-      double* Ap = threadScratch(std::size_t(kMC * k));
-      packRows24(A, lda, i0, rows, k, Ap);
-      for (long q = 0; q < kBlocks; ++q) {
-        const long p0 = q * kc0, kc = std::min(kc0, k - p0);
-        for (long s = 0; s < nSlivers; ++s) {
-          const double* b = Bp + s * kNR * k + p0 * kNR;
-          const long nr = std::min(kNR, n - s * kNR);
-          for (long t = 0; t * kMR < rows; ++t) {
-            const double* a = Ap + t * kMR * k + p0 * kMR;
-            microKernel(kc, a, a + 8, a + 16, kMR, b, C + i0 + t * kMR + s * kNR * ldc, ldc,
-                        std::min(kMR, rows - t * kMR), nr, q > 0);
-          }
+  // Progress comes from the calling thread (parallel_for's thread 0) as blocks finish; once it
+  // throws, the other threads skip the blocks they have not started.
+  std::atomic<long> finished{0};
+  std::atomic<bool> stop{false};
+  parallel_for(0L, mBlocks, [&](long blk) {
+    if (stop.load(std::memory_order_relaxed)) return;
+    const long i0 = blk * kMC, rows = std::min(kMC, m - i0);
+    double* Ap = threadScratch(std::size_t(kMC * k));
+    packRows24(A, lda, i0, rows, k, Ap);
+    for (long q = 0; q < kBlocks; ++q) {
+      const long p0 = q * kc0, kc = std::min(kc0, k - p0);
+      for (long s = 0; s < nSlivers; ++s) {
+        const double* b = Bp + s * kNR * k + p0 * kNR;
+        const long nr = std::min(kNR, n - s * kNR);
+        for (long t = 0; t * kMR < rows; ++t) {
+          const double* a = Ap + t * kMR * k + p0 * kMR;
+          microKernel(kc, a, a + 8, a + 16, kMR, b, C + i0 + t * kMR + s * kNR * ldc, ldc,
+                      std::min(kMR, rows - t * kMR), nr, q > 0);
         }
       }
-    });
-  }
+    }
+    const long done = finished.fetch_add(1) + 1;
+    if (between && onCallingThread()) {
+      try {
+        between(std::min(m, done * kMC), m);
+      } catch (...) {
+        stop.store(true);
+        throw;
+      }
+    }
+  });
+  if (between) between(m, m);
 }
 
 /// Packs rows [i0, i0 + rows) of A = At^T, depth [p0, p0 + kc), into slivers of 24 rows like
