@@ -169,8 +169,8 @@ MORPHAGE_TARGET_AVX512 inline void packColumns8(const double* B, long ldb, long 
 /// C (m x n) = A (m x k) B (k x n), all column-major. C may be the leading n columns of A's own
 /// storage (C == A, ldc == lda, n <= k): each block of rows of A is packed before the same rows of
 /// C are written, and no other block reads them, so the product can overwrite its input.
-/// `between(done, m)`, when set, is called on the calling thread as row blocks finish and once
-/// at the end with done == m (progress; it may throw to cancel, leaving C partly written).
+/// `between(done, m)`, when set, is called on the calling thread as row blocks finish, with done
+/// increasing and last equal to m (progress; it may throw to cancel, leaving C partly written).
 MORPHAGE_TARGET_AVX512 inline void gemm(long m, long n, long k, const double* A, long lda, const double* B, long ldb,
                                         double* C, long ldc, const std::function<void(long, long)>& between = nullptr) {
   if (m <= 0 || n <= 0) return;
@@ -195,6 +195,7 @@ MORPHAGE_TARGET_AVX512 inline void gemm(long m, long n, long k, const double* A,
   // throws, the other threads skip the blocks they have not started.
   std::atomic<long> finished{0};
   std::atomic<bool> stop{false};
+  long reported = -1;  // touched by the calling thread only
   parallel_for(0L, mBlocks, [&](long blk) {
     if (stop.load(std::memory_order_relaxed)) return;
     const long i0 = blk * kMC, rows = std::min(kMC, m - i0);
@@ -215,14 +216,15 @@ MORPHAGE_TARGET_AVX512 inline void gemm(long m, long n, long k, const double* A,
     const long done = finished.fetch_add(1) + 1;
     if (between && onCallingThread()) {
       try {
-        between(std::min(m, done * kMC), m);
+        reported = std::min(m, done * kMC);
+        between(reported, m);
       } catch (...) {
         stop.store(true);
         throw;
       }
     }
   });
-  if (between) between(m, m);
+  if (between && reported != m) between(m, m);
 }
 
 /// Packs rows [i0, i0 + rows) of A = At^T, depth [p0, p0 + kc), into slivers of 24 rows like
