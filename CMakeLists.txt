@@ -15,6 +15,15 @@ option(MORPHAGE_WITH_MATIO       "Build the optional morphage::matio target (BFM
 option(MORPHAGE_WITH_BLAS        "Build the optional morphage::blas target (CBLAS + LAPACKE kernels)" ON)
 option(MORPHAGE_WARNINGS_AS_ERRORS "Treat warnings as errors in project targets" OFF)
 
+# ccache makes repeated builds of the same sources (CI after a session, a second preset) cheap.
+option(MORPHAGE_USE_CCACHE "Compile the project's own targets through ccache when it is installed" ${PROJECT_IS_TOP_LEVEL})
+if(MORPHAGE_USE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(MORPHAGE_CCACHE ccache)
+  if(MORPHAGE_CCACHE)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${MORPHAGE_CCACHE})
+  endif()
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # nanoflann ships a CMake config on Debian; stb is a bare header directory.
 find_package(nanoflann QUIET)

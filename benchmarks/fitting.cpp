@@ -15,7 +15,7 @@ using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 
 struct Setup {
   RowMatrix X;
-  std::vector<learn::SVRModel<double>> svr;
+  std::vector<SVRModel<double>> svr;
 };
 
 const Setup& setup() {
@@ -35,11 +35,11 @@ const Setup& setup() {
                         : std::tanh(2 * x(5) + x(0));
         y[i] += 0.3 * rng.normal() * (a == 3 ? 0.1 : 1.0);
       }
-      learn::NuSVRParams p;
+      NuSVRParams p;
       p.nu = 0.55;  // about 500 support vectors each
       p.C = a == 3 ? 0.3 : 3.0;
       p.gamma = 0.5 / k;
-      r.svr.push_back(learn::trainNuSVR(r.X, y, p));
+      r.svr.push_back(trainNuSVR(r.X, y, p));
     }
     return r;
   }();
@@ -49,7 +49,7 @@ const Setup& setup() {
 void runFit(benchmark::State& state, int gaussNewton) {
   const Setup& s = setup();
   const char* names[4] = {"age", "weight", "height", "sex"};
-  fitting::AttributeFitter fit(199);
+  AttributeFitter fit(199);
   double svs = 0;
   for (int a = 0; a < 4; ++a) {
     fit.addAttribute(names[a], s.svr[std::size_t(a)]);
@@ -62,7 +62,7 @@ void runFit(benchmark::State& state, int gaussNewton) {
   fit.keep("height");
   fit.keep("sex");
   fit.setGaussNewtonIterations(gaussNewton);
-  fitting::AttributeFitResult res;
+  AttributeFitResult res;
   for (auto _ : state) {
     res = fit.fit(a0);
     benchmark::DoNotOptimize(res.alpha.data());

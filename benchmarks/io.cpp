@@ -59,7 +59,7 @@ const std::string& objPath() {
 void BM_ReadOBJ_morphage(benchmark::State& state) {
   const std::string& p = objPath();
   for (auto _ : state) {
-    auto m = morphage::io::readOBJ<double>(p);
+    auto m = morphage::readOBJ<double>(p);
     benchmark::DoNotOptimize(m.vertices.data());
     if (m.numFaces() != std::size_t(2) * (kGrid - 1) * (kGrid - 1)) state.SkipWithError("wrong triangle count");
   }
@@ -70,7 +70,7 @@ BENCHMARK(BM_ReadOBJ_morphage)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 void BM_ReadOBJ_morphage_float(benchmark::State& state) {
   const std::string& p = objPath();
   for (auto _ : state) {
-    auto m = morphage::io::readOBJ<float>(p);
+    auto m = morphage::readOBJ<float>(p);
     benchmark::DoNotOptimize(m.vertices.data());
   }
 }
@@ -94,18 +94,18 @@ BENCHMARK(BM_ReadOBJ_tinyobjloader)->Unit(benchmark::kMillisecond)->MinTime(2.0)
 #endif
 
 void BM_WriteOBJ_morphage(benchmark::State& state) {
-  const auto m = morphage::io::readOBJ<double>(objPath());
+  const auto m = morphage::readOBJ<double>(objPath());
   for (auto _ : state) {
-    std::string s = morphage::io::encodeOBJ(m);
+    std::string s = morphage::encodeOBJ(m);
     benchmark::DoNotOptimize(s.data());
   }
 }
 BENCHMARK(BM_WriteOBJ_morphage)->Unit(benchmark::kMillisecond);
 
 void BM_ReadPLY_binary_morphage(benchmark::State& state) {
-  const std::string ply = morphage::io::encodePLY(morphage::io::readOBJ<double>(objPath()));
+  const std::string ply = morphage::encodePLY(morphage::readOBJ<double>(objPath()));
   for (auto _ : state) {
-    auto m = morphage::io::parsePLY<double>(ply, "bench.ply");
+    auto m = morphage::parsePLY<double>(ply, "bench.ply");
     benchmark::DoNotOptimize(m.vertices.data());
   }
 }

@@ -40,14 +40,14 @@ const Data& data() {
       r.y[i] = 45 + 12 * std::tanh(0.6 * x(0) + 0.3 * x(1)) + 3 * x(2) * x(3) / (1 + x(2) * x(2)) + 0.3 * rng.normal();
     }
     r.file = std::filesystem::temp_directory_path().string() + "/morphage_bench_learn_" + std::to_string(::getpid()) + ".txt";
-    learn::writeLibsvmData(r.file, r.X, r.y);
+    writeLibsvmData(r.file, r.X, r.y);
     return r;
   }();
   return d;
 }
 
-learn::NuSVRParams params() {
-  learn::NuSVRParams p;
+morphage::NuSVRParams params() {
+  NuSVRParams p;
   p.nu = 0.5;
   p.C = 16;
   p.gamma = 1.0 / 256;  // float-exact, so svm-train solves the identical problem
@@ -69,12 +69,12 @@ double svmTrainSeconds() {
 
 void BM_NuSVRTrain_773x199(benchmark::State& state) {
   const Data& d = data();
-  learn::NuSVRReport rep;
+  NuSVRReport rep;
   double total = 0;
   long runs = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    auto m = learn::trainNuSVR(d.X, d.y, params(), &rep);
+    auto m = trainNuSVR(d.X, d.y, params(), &rep);
     total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++runs;
     benchmark::DoNotOptimize(m.rho);
@@ -105,14 +105,14 @@ BENCHMARK(BM_SvmTrain_773x199)->Unit(benchmark::kMillisecond)->UseRealTime();
 /// Same training without the precomputed kernel matrix (LRU cache of vectorised columns).
 void BM_NuSVRTrain_773x199_cache(benchmark::State& state) {
   const Data& d = data();
-  learn::NuSVRParams p = params();
+  NuSVRParams p = params();
   p.cacheMB = 1.0;  // ~340 of 773 columns
-  for (auto _ : state) benchmark::DoNotOptimize(learn::trainNuSVR(d.X, d.y, p).rho);
+  for (auto _ : state) benchmark::DoNotOptimize(trainNuSVR(d.X, d.y, p).rho);
 }
 BENCHMARK(BM_NuSVRTrain_773x199_cache)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-const learn::SVRModel<double>& model() {
-  static const learn::SVRModel<double> m = learn::trainNuSVR(data().X, data().y, params());
+const SVRModel<double>& model() {
+  static const SVRModel<double> m = trainNuSVR(data().X, data().y, params());
   return m;
 }
 
@@ -124,7 +124,7 @@ RowMatrix queries(int n) {
 }
 
 void BM_SVRPredictBatch(benchmark::State& state) {
-  const learn::SVRGradient<double> G(model());
+  const SVRGradient<double> G(model());
   const RowMatrix Q = queries(int(state.range(0)));
   for (auto _ : state) benchmark::DoNotOptimize(G.values(Q).sum());
   state.SetItemsProcessed(state.iterations() * state.range(0));
@@ -146,7 +146,7 @@ void BM_SVRPredictNaive(benchmark::State& state) {
 BENCHMARK(BM_SVRPredictNaive)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 void BM_SVRGradientBatch(benchmark::State& state) {
-  const learn::SVRGradient<double> G(model());
+  const SVRGradient<double> G(model());
   const RowMatrix Q = queries(int(state.range(0)));
   RowMatrix grads;
   for (auto _ : state) {
@@ -158,7 +158,7 @@ void BM_SVRGradientBatch(benchmark::State& state) {
 BENCHMARK(BM_SVRGradientBatch)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 void BM_SVRGradientSingle(benchmark::State& state) {
-  const learn::SVRGradient<double> G(model());
+  const SVRGradient<double> G(model());
   const RowMatrix Q = queries(1);
   const Eigen::VectorXd c = Q.row(0).transpose();
   Eigen::VectorXd g;

@@ -11,7 +11,7 @@
 #include <morphage/core/random.hpp>
 #include <morphage/geometry/closest_point.hpp>
 #include <morphage/geometry/triangle_mesh.hpp>
-#include <morphage/registration/block_sparse_cholesky.hpp>
+#include <morphage/linalg/block_sparse_cholesky.hpp>
 #include <morphage/registration/non_rigid_icp.hpp>
 
 #include <Eigen/Geometry>
@@ -153,7 +153,7 @@ BENCHMARK(BM_NonRigidICP_53490_onto_200000_8levels)->Unit(benchmark::kSecond)->I
 template <class Sc>
 BlockSymmetricMatrix<Sc, 4> nicpMatrix(std::vector<std::pair<int, int>>& edges) {
   const Mesh& T = templ();
-  const MeshEdges E = detail::meshEdgesOf(T.faces);
+  const MeshEdges E = meshEdges(T.faces);
   edges.clear();
   for (Eigen::Index e = 0; e < E.numEdges(); ++e) edges.emplace_back(E.edges(e, 0), E.edges(e, 1));
   BlockSymmetricMatrix<Sc, 4> A;

@@ -12,7 +12,7 @@
 #include <morphage/wrinkle/bspline_scattered_approx.hpp>
 #include <morphage/wrinkle/parzen_map3d.hpp>
 #include <morphage/wrinkle/rejection_wrinkle_sampler.hpp>
-#include <morphage/wrinkle/synthetic_curves.hpp>
+#include <morphage/synth/synthetic_curves.hpp>
 #include <morphage/wrinkle/wrinkle_model.hpp>
 
 #include <cmath>

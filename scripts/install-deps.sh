@@ -5,7 +5,7 @@
 set -euo pipefail
 
 core=(
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git ccache
   libeigen3-dev libnanoflann-dev libstb-dev      # the library's own dependencies
   catch2 libbenchmark-dev libcli11-dev nlohmann-json3-dev   # tests, benchmarks, the CLI
   libhdf5-dev libmatio-dev libopenblas-dev liblapacke-dev   # optional backends (statismo HDF5, BFM .mat, BLAS)

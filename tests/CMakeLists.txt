@@ -12,8 +12,13 @@ endif()
 add_library(morphage_catch_main OBJECT support/catch_main.cpp)
 target_link_libraries(morphage_catch_main PUBLIC Catch2::Catch2)
 
-set(MORPHAGE_TEST_MODULES core traits adaptors geometry image io model learn fitting registration
-    capture wrinkle render aging conformance)
+set(MORPHAGE_TEST_MODULES core traits adaptors linalg optim geometry image io model learn fitting
+    registration capture wrinkle render aging synth conformance cli)
+# Few, large translation units compile much faster than many small ones (Eigen-heavy headers are
+# parsed and instantiated once per unit), so each module's test files are compiled as unity
+# batches. Test files keep their helpers in anonymous namespaces with distinct names.
+option(MORPHAGE_TEST_UNITY_BUILD "Compile each test executable as unity batches" ON)
+set(MORPHAGE_TEST_UNITY_BATCH 4 CACHE STRING "Test files per unity translation unit")
 foreach(module IN LISTS MORPHAGE_TEST_MODULES)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.test.cpp)
   if(NOT sources)
@@ -30,6 +35,9 @@ foreach(module IN LISTS MORPHAGE_TEST_MODULES)
     target_link_libraries(test_${module} PRIVATE morphage::blas)  # both kernel sets are compared
   endif()
   target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(MORPHAGE_TEST_UNITY_BUILD)
+    set_target_properties(test_${module} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${MORPHAGE_TEST_UNITY_BATCH})
+  endif()
   target_compile_definitions(test_${module} PRIVATE
     MORPHAGE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     MORPHAGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -37,8 +45,8 @@ foreach(module IN LISTS MORPHAGE_TEST_MODULES)
     MORPHAGE_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"
     MORPHAGE_PYTHON="${MORPHAGE_PYTHON_EXECUTABLE}"
     MORPHAGE_CLI="${PROJECT_BINARY_DIR}/bin/morphage")
-  if(TARGET morphage_cli)
-    add_dependencies(test_${module} morphage_cli)  # tests drive the CLI as users do
+  if(module STREQUAL "cli" AND TARGET morphage_cli)
+    add_dependencies(test_${module} morphage_cli)  # tests/cli drives the command as users do
   endif()
   add_test(NAME ${module} COMMAND test_${module} "~[slow]" --warn NoAssertions)
   add_test(NAME ${module}_slow COMMAND test_${module} "[slow]")
@@ -51,6 +59,10 @@ file(GLOB_RECURSE public_headers CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR
      ${PROJECT_SOURCE_DIR}/include/morphage/*.hpp)
 set(header_sources)
 foreach(h IN LISTS public_headers)
+  file(STRINGS ${PROJECT_SOURCE_DIR}/include/${h} forwarder REGEX "Deprecated forwarding header" LIMIT_COUNT 1)
+  if(forwarder)
+    continue()  # the 0.1 paths: tests/conformance/deprecated_paths.test.cpp compiles them
+  endif()
   if(h MATCHES "hdf5" AND NOT TARGET morphage::hdf5)
     continue()
   endif()

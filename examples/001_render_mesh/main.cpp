@@ -21,12 +21,11 @@
 #include <deque>
 #include <exception>
 #include <string>
-#include <sys/stat.h>
+#include <filesystem>
 
 namespace {
 bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
+  return std::filesystem::exists(p);
 }
 std::string dirOf(const std::string& p) {
   const auto s = p.find_last_of('/');
@@ -43,8 +42,8 @@ int main(int argc, char** argv) {
                    meshPath.c_str());
       return 1;
     }
-    ::mkdir(outDir.c_str(), 0755);
-    const auto mesh = morphage::io::readMesh<double>(meshPath);
+    std::filesystem::create_directories(outDir);
+    const auto mesh = morphage::readMesh<double>(meshPath);
     std::printf("%s: %zu vertices, %zu triangles\n", meshPath.c_str(), mesh.numVertices(), mesh.numFaces());
 
     morphage::Camera camera;
@@ -63,26 +62,26 @@ int main(int argc, char** argv) {
     morphage::Image<std::uint8_t> texture;
     if (!mesh.textureFile.empty() && mesh.hasUVs()) {
       const std::string t = mesh.textureFile[0] == '/' ? mesh.textureFile : dirOf(meshPath) + "/" + mesh.textureFile;
-      if (exists(t)) texture = morphage::io::readImage(t);
+      if (exists(t)) texture = morphage::readImage(t);
     }
     const morphage::MeshAppearance appearance =
         morphage::appearanceOf(mesh, texture.empty() ? morphage::ImageView<const std::uint8_t>() : texture.view());
 
     const morphage::Rasterizer shaded(camera, options);
     const auto r = shaded.render(mesh, appearance);
-    morphage::io::writePNG(outDir + "/render_mesh.png", r.image.view());
+    morphage::writePNG(outDir + "/render_mesh.png", r.image.view());
 
     morphage::RenderOptions normalOptions = options;
     normalOptions.colorSource = morphage::ColorSource::Normals;
     const auto n = morphage::renderMesh(mesh, camera, normalOptions);
-    morphage::io::writePNG(outDir + "/render_mesh_normals.png", n.image.view());
+    morphage::writePNG(outDir + "/render_mesh_normals.png", n.image.view());
 
     // Euclidean distance of every vertex to the topmost one, as a per-vertex scalar field.
     Eigen::Index top = 0;
     mesh.vertices.col(1).maxCoeff(&top);
     const Eigen::VectorXd dist = (mesh.vertices.rowwise() - mesh.vertices.row(top)).rowwise().norm();
     const auto d = shaded.renderScalarField(mesh, dist);
-    morphage::io::writePNG(outDir + "/render_mesh_distance.png", d.image.view());
+    morphage::writePNG(outDir + "/render_mesh_distance.png", d.image.view());
 
     // Hops to the boundary: breadth-first search over the vertex adjacency from all boundary
     // vertices (a closed mesh has none: everything stays at 0).
@@ -106,7 +105,7 @@ int main(int argc, char** argv) {
     }
     hops = hops.cwiseMax(0.0);
     const auto b = shaded.renderScalarField(mesh, hops);
-    morphage::io::writePNG(outDir + "/render_mesh_boundary.png", b.image.view());
+    morphage::writePNG(outDir + "/render_mesh_boundary.png", b.image.view());
 
     // Cast shadows: a low light from the upper left; each visible surface point (face id and
     // barycentrics of the pixel) sends a shadow ray through the BVH.
@@ -136,7 +135,7 @@ int main(int argc, char** argv) {
         if (bvh.occluded(ray))  // in shadow only the ambient term remains
           for (std::size_t c = 0; c < 3; ++c) s.image(x, y, c) = ambientOnly.image(x, y, c);
       }
-    morphage::io::writePNG(outDir + "/render_mesh_shadows.png", s.image.view());
+    morphage::writePNG(outDir + "/render_mesh_shadows.png", s.image.view());
 
     std::printf("wrote %s/render_mesh{,_normals,_distance,_boundary,_shadows}.png (%zu pixels covered)\n",
                 outDir.c_str(), r.coveredPixels());

@@ -28,7 +28,7 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
-#include <sys/stat.h>
+#include <filesystem>
 #include <vector>
 
 namespace {
@@ -36,8 +36,7 @@ namespace {
 using Mesh = morphage::TriangleMesh<double>;
 
 bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
+  return std::filesystem::exists(p);
 }
 
 /// Renders mean and +-3 sigma of the first `modes` components in a grid (rows = modes).
@@ -131,13 +130,13 @@ int main(int argc, char** argv) {
   std::string src = __FILE__;
   for (int up = 0; up < 3 && src.find('/') != std::string::npos; ++up) src = src.substr(0, src.rfind('/'));
   const std::string dataDir = argc > 2 ? argv[2] : (exists("tests/data") ? std::string("tests/data") : src + "/tests/data");
-  ::mkdir(outDir.c_str(), 0777);
+  std::filesystem::create_directories(outDir);
   try {
     // 1. Real scans.
     std::vector<Mesh> heads;
     for (const char* name : {"josie", "paul", "rikk"}) {
       const std::string p = dataDir + "/cyberware/" + name + ".obj";
-      if (exists(p)) heads.push_back(morphage::io::readMesh<double>(p));
+      if (exists(p)) heads.push_back(morphage::readMesh<double>(p));
     }
     if (heads.size() == 3) {
       const auto mm = morphage::MorphableModel<double>::build(heads);
@@ -147,7 +146,7 @@ int main(int argc, char** argv) {
       std::cout << "\n";
       // The heads look along +z? Use the mean's principal direction of depth: view from +z.
       const auto img = modeGrid(mm, 2, Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0, 1, 0), 256);
-      morphage::io::writePNG(outDir + "/pca_cyberware.png", img.view());
+      morphage::writePNG(outDir + "/pca_cyberware.png", img.view());
       std::cout << "wrote " << outDir << "/pca_cyberware.png\n";
     } else {
       std::cout << "cyberware heads not found under " << dataDir << "/cyberware (skipped)\n";
@@ -155,7 +154,7 @@ int main(int argc, char** argv) {
     // 2. Synthetic population on the canonical face mesh.
     const std::string canon = dataDir + "/canonical_face.obj";
     if (exists(canon)) {
-      Mesh base = morphage::io::readMesh<double>(canon);
+      Mesh base = morphage::readMesh<double>(canon);
       base.colors.resize(0, 3);
       const auto pop = syntheticPopulation(base, 200, 2024);
       morphage::PCABuildOptions opt;
@@ -167,7 +166,7 @@ int main(int argc, char** argv) {
       for (int i = 0; i < 3 && i < ev.size(); ++i) std::cout << " " << ev(i);
       std::cout << "\n";
       const auto img = modeGrid(mm, 3, Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(0, 1, 0), 256);
-      morphage::io::writePNG(outDir + "/pca_synthetic.png", img.view());
+      morphage::writePNG(outDir + "/pca_synthetic.png", img.view());
       std::cout << "wrote " << outDir << "/pca_synthetic.png\n";
     } else {
       std::cout << "canonical face mesh not found at " << canon << " (skipped)\n";

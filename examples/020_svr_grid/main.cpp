@@ -12,7 +12,7 @@
 
 #include <cstdio>
 #include <string>
-#include <sys/stat.h>
+#include <filesystem>
 
 using namespace morphage;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -51,7 +51,7 @@ void scatter(Image<std::uint8_t>& img, std::size_t ox, std::size_t oy, std::size
 
 int main(int argc, char** argv) {
   const std::string out = argc > 1 ? argv[1] : "out";
-  ::mkdir(out.c_str(), 0755);
+  std::filesystem::create_directories(out);
   const int n = 400, k = 30;
   Random rng(4);
   RowMatrix X(n, k);
@@ -65,24 +65,24 @@ int main(int argc, char** argv) {
     ys[2][i] = 170 + 7 * x(0) + 4 * x(3) - 2 * x(1) * x(1) + 3 * rng.normal();
     ys[3][i] = 45 + 12 * std::tanh(0.6 * x(4) + 0.3 * x(5)) + 4 * x(6) * x(7) / (1 + x(6) * x(6)) + 4 * rng.normal();
   }
-  const auto cs = learn::rangeInclusive(-1, 9, 2), gs = learn::rangeInclusive(-11, -3, 2);
+  const auto cs = rangeInclusive(-1, 9, 2), gs = rangeInclusive(-11, -3, 2);
   const std::size_t panel = 256, gap = 8;
   Image<std::uint8_t> all(4 * panel + 5 * gap, panel + 2 * gap, 3, 255);
   for (int a = 0; a < 4; ++a) {
-    const auto res = learn::gridSearchNuSVR(X, ys[std::size_t(a)], cs, gs, {0.5}, 10, 1);
+    const auto res = gridSearchNuSVR(X, ys[std::size_t(a)], cs, gs, {0.5}, 10, 1);
     const auto& b = res.cells[res.best];
-    learn::NuSVRParams p;
+    NuSVRParams p;
     p.C = b.C;
     p.gamma = b.gamma;
-    const auto cv = learn::crossValidateNuSVR(X, ys[std::size_t(a)], p, learn::kFoldAssignment(n, 10, 1));
+    const auto cv = crossValidateNuSVR(X, ys[std::size_t(a)], p, kFoldAssignment(n, 10, 1));
     std::printf("%-7s best log2C %4.0f log2gamma %4.0f: 10-fold MSE %.4g, correlation %.3f\n", names[a], b.log2C,
                 b.log2Gamma, cv.mse, cv.correlation);
     Image<std::uint8_t> one(panel, panel, 3, 255);
     scatter(one, 0, 0, panel, ys[std::size_t(a)], cv.predictions);
-    io::writePNG(out + "/svr_grid_" + names[a] + ".png", one);
+    writePNG(out + "/svr_grid_" + names[a] + ".png", one);
     scatter(all, gap + std::size_t(a) * (panel + gap), gap, panel, ys[std::size_t(a)], cv.predictions);
   }
-  io::writePNG(out + "/svr_grid_scatter.png", all);
+  writePNG(out + "/svr_grid_scatter.png", all);
   std::printf("wrote %s/svr_grid_scatter.png (panels: sex, weight, height, age; x true, y predicted)\n", out.c_str());
   return 0;
 }

@@ -26,15 +26,14 @@
 #include <cstdio>
 #include <exception>
 #include <string>
-#include <sys/stat.h>
+#include <filesystem>
 
 namespace {
 using Mesh = morphage::TriangleMesh<double>;
 using Pts = Mesh::Points;
 
 bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
+  return std::filesystem::exists(p);
 }
 
 // Smooth warp x -> x + A (x - c)/s * s + Q * quadratic monomials, coefficients drawn once per sample.
@@ -69,7 +68,7 @@ void render(const Mesh& m, const std::string& path, const Eigen::Vector3d& dir) 
   o.background = Eigen::Vector3d(1, 1, 1);
   o.baseColor = Eigen::Vector3d(0.85, 0.78, 0.72);
   const auto r = morphage::renderMesh(m, cam, o);
-  morphage::io::writePNG(path, r.image.view());
+  morphage::writePNG(path, r.image.view());
 }
 
 Mesh sideBySide(const Mesh& a, const Mesh& b) {
@@ -94,8 +93,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "example_021_face_from_skull: %s not found: run scripts/fetch-data.sh from the repository root\n", inr.c_str());
       return 2;
     }
-    ::mkdir(outDir.c_str(), 0755);
-    const auto vol = morphage::io::readInr(inr);
+    std::filesystem::create_directories(outDir);
+    const auto vol = morphage::readInr(inr);
     const Mesh skull = morphage::marchingTetrahedra<double>(vol.values, vol.dims, vol.voxelSize, 2.9);
     std::printf("skull: %zux%zux%zu volume, iso 2.9 -> %zu vertices, %zu triangles\n", vol.dims[0], vol.dims[1],
                 vol.dims[2], skull.numVertices(), skull.numFaces());
@@ -105,7 +104,7 @@ int main(int argc, char** argv) {
     // Similarity transform of the canonical face (looks towards +z, y up) onto the skull's face
     // region: rotate so +z -> -y and +y -> +z, scale its width to 0.9 of the skull's x extent,
     // and put it in front (min y) of the skull, centred in x and in the upper 60% in z.
-    Mesh face = morphage::io::readMesh<double>(facePath);
+    Mesh face = morphage::readMesh<double>(facePath);
     const auto sb = morphage::boundingBox(skull);
     const auto fb0 = morphage::boundingBox(face);
     Eigen::Matrix3d Rm;
@@ -173,11 +172,11 @@ int main(int argc, char** argv) {
     // Thin / heavy: AttributeFitter with the linear weight attribute set to -1 / +1 and the skull
     // term lambda_s ||beta - M alpha||^2 (eq. 4.27), M the ridge map face -> skull coefficients.
     const double wHat = d.dot(alpha) + g(B.rows());
-    morphage::learn::LinearRegression<double> lin;
+    morphage::LinearRegression<double> lin;
     lin.weights = d;
     lin.bias = g(B.rows());
     const auto faceToSkull = morphage::RidgeMap<double>::fitAuto(B, A);
-    morphage::fitting::AttributeFitter fitter(faceModel.numComponents());
+    morphage::AttributeFitter fitter(faceModel.numComponents());
     fitter.addAttribute("weight", lin);
     fitter.setSkullTerm(faceToSkull.matrix(), beta, 1.0);
     fitter.setTarget("weight", -1.0);

@@ -39,15 +39,14 @@
 #include <string>
 #include <utility>
 #include <vector>
-#include <sys/stat.h>
+#include <filesystem>
 
 namespace {
 
 using Mesh = morphage::TriangleMesh<double>;
 
 bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
+  return std::filesystem::exists(p);
 }
 
 // Nose tip of a head scan: see step 1 in the header comment.
@@ -91,8 +90,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "example_030_register_heads: %s not found (run from the repository root)\n", facePath.c_str());
       return 1;
     }
-    ::mkdir(outDir.c_str(), 0755);
-    const Mesh canonical = morphage::io::readMesh<double>(facePath);
+    std::filesystem::create_directories(outDir);
+    const Mesh canonical = morphage::readMesh<double>(facePath);
     const Mesh templ = morphage::subdivideMidpoint(morphage::subdivideMidpoint(canonical));  // 468 -> 7,257 vertices; originals keep their indices
     std::printf("template: %zu vertices, %zu triangles (canonical face subdivided twice)\n", templ.numVertices(),
                 templ.numFaces());
@@ -100,7 +99,7 @@ int main(int argc, char** argv) {
 
     for (const std::string head : {"josie", "paul", "rikk"}) {
       const std::string headPath = "tests/data/cyberware/" + head + ".obj";
-      const Mesh target = morphage::io::readMesh<double>(headPath);
+      const Mesh target = morphage::readMesh<double>(headPath);
       const morphage::ClosestPointQuery<double> surface(target.vertices, target.faces);
 
       // Landmarks: nose tip by the extreme point, the rest by the pre-alignment + closest point.
@@ -155,7 +154,7 @@ int main(int argc, char** argv) {
       options.baseColor = Eigen::Vector3d(0.85, 0.78, 0.72);
       morphage::Image<std::uint8_t> texture;
       const std::string texPath = "tests/data/cyberware/" + head + ".png";
-      if (exists(texPath)) texture = morphage::io::readImage(texPath);
+      if (exists(texPath)) texture = morphage::readImage(texPath);
       const auto headLook = morphage::appearanceOf(target, texture.empty() ? morphage::ImageView<const std::uint8_t>() : texture.view());
       const morphage::Rasterizer raster(camera, options);
       const auto headImg = raster.render(target, headLook);
@@ -174,16 +173,16 @@ int main(int argc, char** argv) {
             before(x + std::size_t(camera.width), y, c) = tmplFront ? tmplImg.image(x, y, c) : headImg.image(x, y, c);
           }
         }
-      morphage::io::writePNG(outDir + "/register_" + head + "_before.png", before.view());
+      morphage::writePNG(outDir + "/register_" + head + "_before.png", before.view());
       // The registered template alone: frame it instead of the whole scan.
       const morphage::Rasterizer faceRaster(
           camera.fitToBox(morphage::boundingBox(registered), Eigen::Vector3d(-0.35, -0.2, -1.0), 0.04), options);
       const auto after = faceRaster.render(registered);
-      morphage::io::writePNG(outDir + "/register_" + head + "_after.png", after.image.view());
+      morphage::writePNG(outDir + "/register_" + head + "_after.png", after.image.view());
       const double rangeMM = 5.0;
       const auto distImg = faceRaster.renderScalarField(registered, dist, 0.0, rangeMM);
-      morphage::io::writePNG(outDir + "/register_" + head + "_distance.png", distImg.image.view());
-      morphage::io::writeMesh(outDir + "/register_" + head + ".obj", registered);
+      morphage::writePNG(outDir + "/register_" + head + "_distance.png", distImg.image.view());
+      morphage::writeMesh(outDir + "/register_" + head + ".obj", registered);
 
       std::printf("%s: nose tip vertex %lld, landmark rms after similarity %.1f mm, scale %.4f (cm->m 0.01)\n", head.c_str(),
                   static_cast<long long>(nose), 1000 * lmRms, T.scale);

@@ -11,14 +11,14 @@
 #include <morphage/io/image_io.hpp>
 #include <morphage/wrinkle/constellation_picture.hpp>
 #include <morphage/wrinkle/rejection_wrinkle_sampler.hpp>
-#include <morphage/wrinkle/synthetic_curves.hpp>
+#include <morphage/synth/synthetic_curves.hpp>
 #include <morphage/wrinkle/wrinkle_model.hpp>
 
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/stat.h>
+#include <filesystem>
 #include <vector>
 
 using namespace morphage;
@@ -77,7 +77,7 @@ Image<std::uint8_t> layoutBackground(const std::vector<std::array<Eigen::Vector2
 int main(int argc, char** argv) {
   const std::string out = argc > 1 ? argv[1] : "out";
   const std::string obj = argc > 2 ? argv[2] : "tests/data/canonical_face.obj";
-  ::mkdir(out.c_str(), 0755);
+  std::filesystem::create_directories(out);
   const int W = 512, H = 512;
   try {
     // 1. SYNTHETIC training data: ~520 faces aged 20-85.
@@ -97,9 +97,9 @@ int main(int argc, char** argv) {
     auto background = [&] {
       return tris.empty() ? ConstellationPicture::densityBackground(model.occurrence) : layoutBackground(tris, W, H);
     };
-    io::writePNG(out + "/occurrence_hsv.png", model.occurrence.hsvPicture());
-    io::writePNG(out + "/distance_map.png", ConstellationPicture::mapPicture(model.maps.distance, W, H));
-    io::writePNG(out + "/length_map.png", ConstellationPicture::mapPicture(model.maps.length, W, H));
+    writePNG(out + "/occurrence_hsv.png", model.occurrence.hsvPicture());
+    writePNG(out + "/distance_map.png", ConstellationPicture::mapPicture(model.maps.distance, W, H));
+    writePNG(out + "/length_map.png", ConstellationPicture::mapPicture(model.maps.length, W, H));
     {
       // One training face of age ~70, for comparison.
       Image<std::uint8_t> img = background();
@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
           ConstellationPicture::draw(img, c, nullptr, 1.0, 0.0, 2.0, blue);
           break;
         }
-      io::writePNG(out + "/training_face.png", img);
+      writePNG(out + "/training_face.png", img);
     }
 
     // 3. Sampled constellations (Algorithm 3) with occupied areas.
@@ -122,7 +122,7 @@ int main(int argc, char** argv) {
       for (const auto& w : r.wrinkles) curves.push_back(w.curve);
       Image<std::uint8_t> img = background();
       ConstellationPicture::draw(img, curves, &model.maps, sampler.options().separation, 0.45, 2.0);
-      io::writePNG(out + "/constellation_" + std::to_string(age) + ".png", img);
+      writePNG(out + "/constellation_" + std::to_string(age) + ".png", img);
       std::printf("age %d: %zu wrinkles (requested %d, %ld attempts)\n", age, r.wrinkles.size(), r.report.requested,
                   r.report.attempts);
     }

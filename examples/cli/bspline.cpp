@@ -9,17 +9,17 @@
 #include <string>
 
 #include "command.hpp"
+#include "common.hpp"
 
 namespace morphage_cli {
 
-std::vector<int> parseSize(const std::string& s, std::size_t parts, const std::string& flag);  // wrinkles.cpp
 
 namespace {
 
 void run(const std::string& points, const std::string& size, int levels, int order, const std::string& out) {
   if (order != 3) throw morphage::InvalidArgument("--order " + std::to_string(order) + ": only cubic (3) is implemented");
   const auto sz = parseSize(size, 2, "--size");
-  const auto X = morphage::io::readNpyMatrix<double>(points);
+  const auto X = morphage::readNpyMatrix<double>(points);
   if (X.cols() != 3)
     throw morphage::InvalidArgument(points + ": expected rows (u, v, value), got " + std::to_string(X.cols()) + " columns");
   if (X.rows() == 0) throw morphage::InvalidArgument(points + ": no points");
@@ -30,7 +30,7 @@ void run(const std::string& points, const std::string& size, int levels, int ord
   morphage::BSplineScatteredApprox<2, 1, double> bs({0.0, 0.0}, {double(sz[0]), double(sz[1])}, spans0, levels);
   const auto rep = bs.fit(X.leftCols(2), X.rightCols(1));
   const std::vector<double> grid = bs.evaluateGrid({sz[0], sz[1]}, {0.5, 0.5}, {1.0, 1.0});
-  morphage::io::writeNpy(out, grid.data(), {std::size_t(sz[0]), std::size_t(sz[1])});
+  morphage::writeNpy(out, grid.data(), {std::size_t(sz[0]), std::size_t(sz[1])});
   std::fprintf(stderr, "bspline: %ld points, %d levels (final lattice %dx%d spans), rms residual %.4g\n", long(X.rows()),
                levels, rep.finalSpans[0], rep.finalSpans[1], rep.rmsPerLevel.back());
 }

@@ -27,22 +27,22 @@ void setupConvert(CLI::App& app) {
   cmd->add_flag("--no-normals", a->noNormals, "drop normals");
   cmd->add_flag("--no-colors", a->noColors, "drop vertex colors");
   cmd->callback([a] {
-    const auto outFormat = morphage::io::meshFormatFromPath(a->out);  // reject a bad OUT before reading
-    if ((a->binary || a->ascii || a->bigEndian) && outFormat != morphage::io::MeshFormat::PLY)
+    const auto outFormat = morphage::meshFormatFromPath(a->out);  // reject a bad OUT before reading
+    if ((a->binary || a->ascii || a->bigEndian) && outFormat != morphage::MeshFormat::PLY)
       throw morphage::InvalidArgument("convert: --binary/--ascii/--big-endian apply only to .ply output");
-    const auto m = morphage::io::readMesh<double>(a->in);
-    morphage::io::MeshWriteOptions o;
-    o.plyFormat = a->ascii ? morphage::io::PlyFormat::Ascii
-                 : a->bigEndian ? morphage::io::PlyFormat::BinaryBigEndian
-                                : morphage::io::PlyFormat::BinaryLittleEndian;
+    const auto m = morphage::readMesh<double>(a->in);
+    morphage::MeshWriteOptions o;
+    o.plyFormat = a->ascii ? morphage::PlyFormat::Ascii
+                 : a->bigEndian ? morphage::PlyFormat::BinaryBigEndian
+                                : morphage::PlyFormat::BinaryLittleEndian;
     o.writeUVs = !a->noUVs;
     o.writeNormals = !a->noNormals;
     o.writeColors = !a->noColors;
-    if (outFormat == morphage::io::MeshFormat::OFF && o.writeUVs && m.uvFaces.rows() > 0)
+    if (outFormat == morphage::MeshFormat::OFF && o.writeUVs && m.uvFaces.rows() > 0)
       std::cerr << "morphage convert: warning: OFF cannot store per-corner UVs; they are dropped\n";
-    if (outFormat == morphage::io::MeshFormat::OBJ && !m.textureFile.empty())
+    if (outFormat == morphage::MeshFormat::OBJ && !m.textureFile.empty())
       std::cerr << "morphage convert: texture " << m.textureFile << " referenced through a .mtl next to " << a->out << "\n";
-    morphage::io::writeMesh(a->out, m, o);
+    morphage::writeMesh(a->out, m, o);
     std::cout << "wrote " << a->out << ": " << m.numVertices() << " vertices, " << m.numFaces() << " triangles"
               << (m.hasUVs() && o.writeUVs ? ", uvs" : "") << (m.hasNormals() && o.writeNormals ? ", normals" : "")
               << (m.hasColors() && o.writeColors ? ", colors" : "") << "\n";

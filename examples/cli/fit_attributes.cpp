@@ -15,12 +15,14 @@
 #include <memory>
 #include <set>
 #include <string>
-#include <sys/stat.h>
 
 #include "command.hpp"
+#include "common.hpp"
 #include "progress_bar.hpp"
 
 namespace {
+
+using namespace morphage_cli;  // common.hpp helpers
 
 struct FitOptions {
   std::string model, coeffs, out, report;
@@ -52,17 +54,16 @@ std::pair<std::string, std::string> splitEq(const std::string& s, const std::str
 }
 
 void runFit(const FitOptions& o) {
-  struct stat st;
-  if (::stat(o.model.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+  if (!isDirectory(o.model))
     throw morphage::IOError(o.model, "--model must be a folder with mean.npy, basis.npy, stddev.npy (morphage pca build)");
-  const Eigen::VectorXd stddev = morphage::io::readNpyVector<double>(o.model + "/stddev.npy");
+  const Eigen::VectorXd stddev = morphage::readNpyVector<double>(o.model + "/stddev.npy");
   const Eigen::Index k = stddev.size();
-  morphage::fitting::AttributeFitter fitter(k);
+  morphage::AttributeFitter fitter(k);
   fitter.setIdentityWeight(o.identity);
   fitter.setPriorWeight(o.prior);
   for (const auto& item : splitCommas(o.svr)) {
     const auto kv = splitEq(item, "--svr");
-    fitter.addAttribute(kv.first, morphage::learn::readLibsvmModel<double>(kv.second));
+    fitter.addAttribute(kv.first, morphage::readLibsvmModel<double>(kv.second));
   }
   if (fitter.attributeNames().empty()) throw morphage::InvalidArgument("--svr: no attribute models given");
   std::set<std::string> seen;
@@ -81,8 +82,8 @@ void runFit(const FitOptions& o) {
   }
   if (seen.empty()) throw morphage::InvalidArgument("--set: no attribute targets given");
 
-  const auto C = morphage::io::readNpyMatrix<double>(o.coeffs);
-  const morphage::io::NpyArray head = morphage::io::readNpy(o.coeffs);
+  const auto C = morphage::readNpyMatrix<double>(o.coeffs);
+  const morphage::NpyArray head = morphage::readNpy(o.coeffs);
   const bool oneD = head.shape.size() == 1;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> A = C;
   if (oneD) A = C.transpose();
@@ -124,11 +125,11 @@ void runFit(const FitOptions& o) {
     bar.draw(morphage::Progress{"fit", std::size_t(r + 1), std::size_t(A.rows())});
   }
   bar.finish();
-  if (oneD) morphage::io::writeNpy(o.out, out.data(), {std::size_t(k)});
-  else morphage::io::writeNpy(o.out, out);
+  if (oneD) morphage::writeNpy(o.out, out.data(), {std::size_t(k)});
+  else morphage::writeNpy(o.out, out);
   if (!o.report.empty()) {
     const std::string text = (oneD ? rep[0] : rep).dump(2) + "\n";
-    morphage::io::writeAtomically(o.report, [&](std::ostream& s) { s << text; }, false);
+    morphage::writeAtomically(o.report, [&](std::ostream& s) { s << text; }, false);
   }
 }
 

@@ -1,5 +1,5 @@
 // `morphage fit-sphere`: the regularised algebraic sphere fit of the eyeball (thesis 2.3, eq. 2.9).
-#include <morphage/io/atomic_file.hpp>
+#include <morphage/core/atomic_file.hpp>
 #include <morphage/io/npy.hpp>
 #include <morphage/registration/eyeball_fit.hpp>
 
@@ -14,7 +14,7 @@ namespace morphage_cli {
 namespace {
 
 void run(const std::string& pointsPath, double radius, double weight, const std::string& out) {
-  const auto X = morphage::io::readNpyMatrix<double>(pointsPath);
+  const auto X = morphage::readNpyMatrix<double>(pointsPath);
   if (X.cols() != 3) throw morphage::InvalidArgument(pointsPath + ": expected N x 3 points, got " + std::to_string(X.cols()) + " columns");
   morphage::PointMatrix<double> P = X;
   morphage::SphereFitOptions o;
@@ -30,7 +30,7 @@ void run(const std::string& pointsPath, double radius, double weight, const std:
   j["rms_distance"] = f.rmsDistance;
   j["converged"] = f.converged;
   j["points"] = P.rows();
-  morphage::io::writeAtomically(out, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+  morphage::writeAtomically(out, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
   std::fprintf(stderr, "fit-sphere: %ld points, centre (%.6g, %.6g, %.6g), radius %.6g, %d iterations\n", long(P.rows()),
                f.center.x(), f.center.y(), f.center.z(), f.radius, f.iterations);
 }

@@ -12,14 +12,17 @@
 #include <string>
 
 #include "command.hpp"
+#include "common.hpp"
 
 namespace {
+
+using namespace morphage_cli;  // common.hpp helpers
 
 enum class Kind { Mesh, Npy, Image };
 
 Kind detectKind(const std::string& path) {
-  if (morphage::io::isMeshPath(path)) return Kind::Mesh;
-  const std::string ext = morphage::io::detail_text::extension(path);
+  if (morphage::isMeshPath(path)) return Kind::Mesh;
+  const std::string ext = lowerExtension(path);
   if (ext == ".npy") return Kind::Npy;
   if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") return Kind::Image;
   // Unknown extension: look at the first bytes.
@@ -42,8 +45,8 @@ std::string fmt(double v) {
 }
 
 void infoMesh(const std::string& path, bool json) {
-  const auto m = morphage::io::readMesh<double>(path);
-  const std::string ext = morphage::io::detail_text::extension(path).substr(1);
+  const auto m = morphage::readMesh<double>(path);
+  const std::string ext = lowerExtension(path).substr(1);
   std::string uvs = "none";
   if (m.hasUVs()) uvs = m.uvFaces.rows() > 0 ? "per-corner (" + std::to_string(m.uvs.rows()) + ")" : "per-vertex";
   Eigen::RowVector3d lo = Eigen::RowVector3d::Zero(), hi = Eigen::RowVector3d::Zero();
@@ -83,12 +86,12 @@ void infoMesh(const std::string& path, bool json) {
 }
 
 void infoNpy(const std::string& path, bool json) {
-  const auto a = morphage::io::readNpy(path);
+  const auto a = morphage::readNpy(path);
   if (json) {
     nlohmann::json j;
     j["file"] = path;
     j["kind"] = "npy";
-    j["dtype"] = morphage::io::npyTypeName(a.type);
+    j["dtype"] = morphage::npyTypeName(a.type);
     j["shape"] = a.shape;
     j["order"] = a.fortranOrder ? "F" : "C";
     j["elements"] = a.numElements();
@@ -97,17 +100,17 @@ void infoNpy(const std::string& path, bool json) {
   }
   std::cout << "file: " << path << "\n"
             << "kind: npy\n"
-            << "dtype: " << morphage::io::npyTypeName(a.type) << "\n"
+            << "dtype: " << morphage::npyTypeName(a.type) << "\n"
             << "shape: " << a.shapeString() << "\n"
             << "order: " << (a.fortranOrder ? "F (Fortran, column-major)" : "C (row-major)") << "\n"
             << "elements: " << a.numElements() << "\n";
 }
 
 void infoImage(const std::string& path, bool json) {
-  const auto info = morphage::io::readImageInfo(path);
+  const auto info = morphage::readImageInfo(path);
   // Decoding proves the pixel data is intact, not only the header.
-  if (info.bitDepth == 16) (void)morphage::io::readImage16(path);
-  else (void)morphage::io::readImage(path);
+  if (info.bitDepth == 16) (void)morphage::readImage16(path);
+  else (void)morphage::readImage(path);
   if (json) {
     nlohmann::json j;
     j["file"] = path;

@@ -1,7 +1,8 @@
 // `morphage nicp`: non-rigid ICP of a template mesh onto a scan (mesh or point cloud), keeping
 // the template's topology and UVs.
-#include <morphage/io/atomic_file.hpp>
+#include <morphage/core/atomic_file.hpp>
 #include <morphage/io/mesh_io.hpp>
+#include <morphage/registration/io/landmark_file.hpp>
 #include <morphage/registration/non_rigid_icp.hpp>
 
 #include <nlohmann/json.hpp>
@@ -14,43 +15,11 @@
 #include <vector>
 
 #include "command.hpp"
+#include "common.hpp"
 #include "progress_bar.hpp"
 
 namespace morphage_cli {
 namespace {
-
-/// Lines `template_vertex_index x y z`; '#' starts a comment; blank lines are skipped.
-std::vector<morphage::PointLandmark> readLandmarks(const std::string& path, std::size_t numVertices) {
-  std::ifstream in(path);
-  if (!in) throw morphage::IOError(path, "cannot open landmark file");
-  std::vector<morphage::PointLandmark> out;
-  std::string line;
-  std::int64_t lineNo = 0;
-  while (std::getline(in, line)) {
-    ++lineNo;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.erase(hash);
-    std::istringstream ss(line);
-    std::string first;
-    if (!(ss >> first)) continue;
-    std::istringstream fs(first);
-    long long idx = 0;
-    if (!(fs >> idx) || !fs.eof())
-      throw morphage::ParseError::atLine(path, lineNo, "expected 'template_vertex_index x y z', got '" + line + "'");
-    double x, y, z;
-    if (!(ss >> x >> y >> z))
-      throw morphage::ParseError::atLine(path, lineNo, "expected three coordinates after the vertex index");
-    std::string extra;
-    if (ss >> extra) throw morphage::ParseError::atLine(path, lineNo, "unexpected '" + extra + "' after x y z");
-    if (idx < 0 || std::size_t(idx) >= numVertices)
-      throw morphage::ParseError::atLine(path, lineNo, "vertex index " + std::to_string(idx) + " outside the template's 0.." +
-                                                           std::to_string(numVertices - 1));
-    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
-      throw morphage::ParseError::atLine(path, lineNo, "non-finite coordinate");
-    out.push_back({idx, Eigen::Vector3d(x, y, z), 1.0});
-  }
-  return out;
-}
 
 std::vector<double> parseStiffness(const std::string& s) {
   std::vector<double> v;
@@ -72,14 +41,14 @@ std::vector<double> parseStiffness(const std::string& s) {
 
 void run(const std::string& templPath, const std::string& targetPath, const std::string& outPath,
          const std::string& landmarksPath, const std::string& stiffness, const std::string& reportPath, bool quiet) {
-  const auto templ = morphage::io::readMesh<double>(templPath);
-  const auto target = morphage::io::readMesh<double>(targetPath);
+  const auto templ = morphage::readMesh<double>(templPath);
+  const auto target = morphage::readMesh<double>(targetPath);
   if (templ.numFaces() == 0) throw morphage::InvalidArgument(templPath + ": the template has no triangles");
   if (target.numVertices() == 0) throw morphage::InvalidArgument(targetPath + ": the target has no vertices");
   morphage::NonRigidICPOptions opt;
   opt.stiffness = parseStiffness(stiffness);
   morphage::NonRigidICP<morphage::TriangleMesh<double>> nicp(templ, opt);
-  if (!landmarksPath.empty()) nicp.setLandmarks(readLandmarks(landmarksPath, templ.numVertices()));
+  if (!landmarksPath.empty()) nicp.setLandmarks(morphage::readLandmarks(landmarksPath, templ.numVertices()));
   morphage::NonRigidICPResult<double> res;
   {
     ProgressBar bar("nicp", !quiet);
@@ -88,7 +57,7 @@ void run(const std::string& templPath, const std::string& targetPath, const std:
   morphage::TriangleMesh<double> out = templ;  // topology, UVs, texture name
   out.vertices = res.vertices;
   out.normals.resize(0, 3);  // stale after the deformation
-  morphage::io::writeMesh(outPath, out);
+  morphage::writeMesh(outPath, out);
   const auto& r = res.report;
   if (!reportPath.empty()) {
     nlohmann::json j;
@@ -110,7 +79,7 @@ void run(const std::string& templPath, const std::string& targetPath, const std:
                         {"search_seconds", l.searchSeconds}, {"factor_seconds", l.factorSeconds},
                         {"solve_seconds", l.solveSeconds}});
     j["levels"] = levels;
-    morphage::io::writeAtomically(reportPath, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+    morphage::writeAtomically(reportPath, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
   }
   if (!quiet)
     std::fprintf(stderr, "nicp: %zu vertices onto %zu, %d iterations in %.2f s, mean distance %.4g\n", templ.numVertices(),

@@ -1,7 +1,7 @@
 // `morphage parzen`: the wrinkle occurrence density (thesis 5.2.3) on a W x H x A grid from
 // labeled curves (K equidistant points per curve) or from rows (u, v, phi radians) of an .npy.
 #include <morphage/io/npy.hpp>
-#include <morphage/wrinkle/labeled_curves.hpp>
+#include <morphage/wrinkle/io/labeled_curves_json.hpp>
 #include <morphage/wrinkle/parzen_map3d.hpp>
 
 #include <chrono>
@@ -9,12 +9,11 @@
 #include <string>
 
 #include "command.hpp"
+#include "common.hpp"
 #include "progress_bar.hpp"
 
 namespace morphage_cli {
 
-morphage::LabeledCurveSet readCurvesJson(const std::string& path);  // wrinkles.cpp
-std::vector<int> parseSize(const std::string& s, std::size_t parts, const std::string& flag);
 
 namespace {
 
@@ -23,9 +22,9 @@ void run(const std::string& curves, int pointsPerCurve, const std::string& point
   const auto sz = parseSize(size, 3, "--size");
   std::vector<morphage::ParzenMap3D<float>::Sample> samples;
   if (!curves.empty()) {
-    samples = morphage::occurrenceSamples(readCurvesJson(curves), pointsPerCurve);
+    samples = morphage::occurrenceSamples(morphage::readLabeledCurves(curves), pointsPerCurve);
   } else {
-    const auto X = morphage::io::readNpyMatrix<double>(points);
+    const auto X = morphage::readNpyMatrix<double>(points);
     if (X.rows() > 0 && X.cols() != 3)
       throw morphage::InvalidArgument(points + ": expected rows (u, v, phi), got " + std::to_string(X.cols()) + " columns");
     samples.resize(std::size_t(X.rows()));
@@ -38,7 +37,7 @@ void run(const std::string& curves, int pointsPerCurve, const std::string& point
       exact ? morphage::ParzenMap3D<float>::Method::Exact : morphage::ParzenMap3D<float>::Method::Fast, bar.callback());
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   bar.finish();
-  morphage::io::writeNpy(out, map.data().data(), {std::size_t(sz[0]), std::size_t(sz[1]), std::size_t(sz[2])});
+  morphage::writeNpy(out, map.data().data(), {std::size_t(sz[0]), std::size_t(sz[1]), std::size_t(sz[2])});
   std::fprintf(stderr, "parzen: %zu points (x2 mirrored) -> %dx%dx%d in %.3f s (%s", samples.size(), sz[0], sz[1],
                sz[2], secs, exact ? "exact" : "fast");
   if (!exact)

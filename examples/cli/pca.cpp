@@ -11,11 +11,11 @@
 //       N instances with alpha ~ N(0, I), one per row.
 #include <morphage/core/error.hpp>
 #include <morphage/core/random.hpp>
-#include <morphage/io/atomic_file.hpp>
+#include <morphage/core/atomic_file.hpp>
 #include <morphage/io/npy.hpp>
 #include <morphage/model/pca_model.hpp>
 #if MORPHAGE_HAVE_HDF5
-#include <morphage/io/statismo_hdf5.hpp>
+#include <morphage/model/io/statismo_hdf5.hpp>
 #endif
 
 #include <nlohmann/json.hpp>
@@ -25,35 +25,31 @@
 #include <fstream>
 #include <memory>
 #include <string>
-#include <sys/stat.h>
 
 #include "command.hpp"
+#include "common.hpp"
 #include "progress_bar.hpp"
 
 namespace {
 
+using namespace morphage_cli;  // common.hpp helpers
+
 using Model = morphage::PCAModel<double>;
 using RowMatrix = Model::RowMatrix;
 
-bool isDirectory(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
-}
 bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 bool isHdf5Path(const std::string& p) { return endsWith(p, ".h5") || endsWith(p, ".hdf5") || endsWith(p, ".hdf"); }
 
 void writeModelDir(const Model& model, const std::string& dir, bool unbiased) {
-  if (!isDirectory(dir)) {
-    if (::mkdir(dir.c_str(), 0777) != 0 && !isDirectory(dir)) throw morphage::IOError(dir, "cannot create directory");
-  }
+  makeDirectory(dir);
   const std::size_t n = std::size_t(model.dimension()), k = std::size_t(model.numComponents());
-  morphage::io::writeNpy(dir + "/mean.npy", model.mean());
+  morphage::writeNpy(dir + "/mean.npy", model.mean());
   // The basis is column-major in memory: store it as a Fortran-order (n, k) array, which numpy
   // loads as the same n x k matrix, straight from memory.
-  morphage::io::writeNpy(dir + "/basis.npy", model.basis(), true);
-  morphage::io::writeNpy(dir + "/stddev.npy", model.stddev());
+  morphage::writeNpy(dir + "/basis.npy", model.basis(), true);
+  morphage::writeNpy(dir + "/stddev.npy", model.stddev());
   nlohmann::json j;
   j["format"] = "morphage-pca";
   j["dimension"] = n;
@@ -63,14 +59,14 @@ void writeModelDir(const Model& model, const std::string& dir, bool unbiased) {
   j["noiseVariance"] = double(model.noiseVariance());
   j["totalVariance"] = model.totalVariance();
   const std::string text = j.dump(2) + "\n";
-  morphage::io::writeAtomically(dir + "/model.json", [&](std::ostream& o) { o << text; }, false);
+  morphage::writeAtomically(dir + "/model.json", [&](std::ostream& o) { o << text; }, false);
 }
 
 Model loadModel(const std::string& path, const std::string& group) {
   if (isDirectory(path)) {
-    Eigen::VectorXd mean = morphage::io::readNpyVector<double>(path + "/mean.npy");
-    const auto B = morphage::io::readNpyMatrix<double>(path + "/basis.npy");
-    Eigen::VectorXd sd = morphage::io::readNpyVector<double>(path + "/stddev.npy");
+    Eigen::VectorXd mean = morphage::readNpyVector<double>(path + "/mean.npy");
+    const auto B = morphage::readNpyMatrix<double>(path + "/basis.npy");
+    Eigen::VectorXd sd = morphage::readNpyVector<double>(path + "/stddev.npy");
     if (B.rows() != mean.size() || B.cols() != sd.size())
       throw morphage::InvalidArgument(path + ": basis.npy is " + std::to_string(B.rows()) + " x " +
                                       std::to_string(B.cols()) + ", expected " + std::to_string(mean.size()) + " x " +
@@ -90,7 +86,7 @@ Model loadModel(const std::string& path, const std::string& group) {
   }
   if (isHdf5Path(path)) {
 #if MORPHAGE_HAVE_HDF5
-    return morphage::io::readStatismoModel<double>(path, group).model;
+    return morphage::readStatismoModel<double>(path, group).model;
 #else
     (void)group;
     throw morphage::InvalidArgument(path + ": this morphage was built without HDF5 support");
@@ -136,7 +132,7 @@ void setupPca(CLI::App& app) {
     if (b->variance < 0 || (b->variance == 0 && false)) throw morphage::InvalidArgument("pca build: bad --variance");
     // Samples as the columns of an n x m matrix: the file's own layout, read without a copy; the
     // build then computes the basis into the same memory.
-    Eigen::MatrixXd X = morphage::io::readNpyTransposed<double>(b->samples);
+    Eigen::MatrixXd X = morphage::readNpyTransposed<double>(b->samples);
     morphage::PCABuildOptions opt;
     opt.maxComponents = b->components;
     if (b->variance > 0) opt.varianceFraction = b->variance;
@@ -149,9 +145,9 @@ void setupPca(CLI::App& app) {
       writeModelDir(model, b->outDir, b->unbiased);
     } else {
 #if MORPHAGE_HAVE_HDF5
-      morphage::io::StatismoModel<double> sm;
+      morphage::StatismoModel<double> sm;
       sm.model = model;
-      morphage::io::writeStatismoModel(b->out, sm, b->group);
+      morphage::writeStatismoModel(b->out, sm, b->group);
 #else
       throw morphage::InvalidArgument(b->out + ": this morphage was built without HDF5 support");
 #endif
@@ -166,9 +162,9 @@ void setupPca(CLI::App& app) {
   proj->add_option("--out", p->out, "p x k coefficients .npy")->required();
   proj->callback([p]() {
     const Model model = loadModel(p->model, p->group);
-    const RowMatrix Y = morphage::io::readNpyMatrix<double>(p->samples);
+    const RowMatrix Y = morphage::readNpyMatrix<double>(p->samples);
     const RowMatrix C = model.coefficientsOfRows(Y);
-    morphage::io::writeNpy(p->out, C);
+    morphage::writeNpy(p->out, C);
   });
 
   auto s = std::make_shared<SampleArgs>();
@@ -183,7 +179,7 @@ void setupPca(CLI::App& app) {
     morphage::Random rng(s->seed);
     RowMatrix Y(s->count, model.dimension());
     for (long i = 0; i < s->count; ++i) Y.row(i) = model.sample(rng).transpose();
-    morphage::io::writeNpy(s->out, Y);
+    morphage::writeNpy(s->out, Y);
   });
 }
 

@@ -31,8 +31,8 @@ void setupRidge(CLI::App& app) {
   cmd->add_option("--lambda", a->lambda, "regularisation weight >= 0, or 'auto' (leave-one-out)")->required();
   cmd->add_option("--out", a->out, "ms x mf .npy map (beta = M alpha)")->required();
   cmd->callback([a]() {
-    const auto A = morphage::io::readNpyMatrix<double>(a->from);
-    const auto B = morphage::io::readNpyMatrix<double>(a->to);
+    const auto A = morphage::readNpyMatrix<double>(a->from);
+    const auto B = morphage::readNpyMatrix<double>(a->to);
     if (A.rows() != B.rows())
       throw morphage::InvalidArgument("ridge: --from has " + std::to_string(A.rows()) + " samples (rows), --to has " +
                                       std::to_string(B.rows()));
@@ -51,7 +51,7 @@ void setupRidge(CLI::App& app) {
         throw morphage::InvalidArgument("ridge: --lambda must be a number >= 0 or 'auto', got '" + a->lambda + "'");
       map = morphage::RidgeMap<double>::fit(A.transpose(), B.transpose(), lambda);
     }
-    morphage::io::writeNpy(a->out, map.matrix());
+    morphage::writeNpy(a->out, map.matrix());
     nlohmann::json j;
     j["lambda"] = map.lambda();
     if (A.rows() >= 2) {

@@ -13,8 +13,8 @@ namespace morphage_cli {
 namespace {
 
 /// Reads a 2-D .npy of any supported dtype (numpy bool masks included).
-morphage::io::NpyArray readNpy2D(const std::string& path) {
-  morphage::io::NpyArray a = morphage::io::readNpy(path);
+morphage::NpyArray readNpy2D(const std::string& path) {
+  morphage::NpyArray a = morphage::readNpy(path);
   if (a.shape.size() != 2) throw morphage::InvalidArgument(path + ": expected a 2-D array (H x W), got shape " + a.shapeString());
   return a;
 }
@@ -47,11 +47,11 @@ void run(const std::string& in, const std::string& maskPath, int iterations, dou
   }
   std::vector<double> res(d.size());
   for (std::size_t i = 0; i < d.size(); ++i) res[i] = mask.pixels()[i] ? depth.pixels()[i] : d[i];
-  if (D.type == morphage::io::NpyType::Float32) {
+  if (D.type == morphage::NpyType::Float32) {
     std::vector<float> f(res.begin(), res.end());
-    morphage::io::writeNpy(out, f.data(), {H, W});
+    morphage::writeNpy(out, f.data(), {H, W});
   } else {
-    morphage::io::writeNpy(out, res.data(), {H, W});
+    morphage::writeNpy(out, res.data(), {H, W});
   }
   std::fprintf(stderr, "smooth-depth: %zux%zu, %zu missing, %d steps of %g, %ld CG iterations, max residual %.2g\n", W, H, missing,
                rep.iterations, step, rep.cgIterations, rep.maxResidual);

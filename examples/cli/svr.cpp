@@ -47,7 +47,7 @@ std::vector<double> parseRange(const std::string& s, const std::string& flag) {
   if (parts.size() == 1) return parts;
   if (parts.size() != 3)
     throw morphage::InvalidArgument(flag + ": expected start:stop:step (log2 exponents), got '" + s + "'");
-  return morphage::learn::rangeInclusive(parts[0], parts[1], parts[2]);
+  return morphage::rangeInclusive(parts[0], parts[1], parts[2]);
 }
 
 std::vector<double> parseList(const std::string& s, const std::string& flag) {
@@ -68,8 +68,8 @@ std::vector<double> parseList(const std::string& s, const std::string& flag) {
 }
 
 void loadXY(const SvrOptions& o, RowMatrix& X, Eigen::VectorXd& y) {
-  X = morphage::io::readNpyMatrix<double>(o.x);
-  y = morphage::io::readNpyVector<double>(o.y);
+  X = morphage::readNpyMatrix<double>(o.x);
+  y = morphage::readNpyVector<double>(o.y);
   if (y.size() != X.rows())
     throw morphage::InvalidArgument(o.y + ": " + std::to_string(y.size()) + " targets for " +
                                     std::to_string(X.rows()) + " samples in " + o.x);
@@ -79,7 +79,7 @@ void runTrain(const SvrOptions& o) {
   RowMatrix X;
   Eigen::VectorXd y;
   loadXY(o, X, y);
-  morphage::learn::NuSVRParams p;
+  morphage::NuSVRParams p;
   p.nu = o.nu;
   p.C = o.c;
   p.gamma = o.gamma;
@@ -87,11 +87,11 @@ void runTrain(const SvrOptions& o) {
   if (o.precision == "float") p = p.roundedToFloat();
   else if (o.precision != "double")
     throw morphage::InvalidArgument("--param-precision: expected float or double, got '" + o.precision + "'");
-  morphage::learn::NuSVRReport rep;
+  morphage::NuSVRReport rep;
   morphage_cli::ProgressBar bar("svr train", !o.quiet);
-  const auto m = morphage::learn::trainNuSVR(X, y, p, &rep, bar.callback());
+  const auto m = morphage::trainNuSVR(X, y, p, &rep, bar.callback());
   bar.finish();
-  morphage::learn::writeLibsvmModel(o.out, m);
+  morphage::writeLibsvmModel(o.out, m);
   if (!o.quiet)
     std::fprintf(stderr, "svr train: %ld iterations%s, %ld support vectors (%ld at C), rho %.10g, epsilon %.6g\n",
                  rep.iterations, rep.converged ? "" : " (iteration limit)", rep.numSV, rep.numBoundedSV, rep.rho,
@@ -105,10 +105,10 @@ void runGrid(const SvrOptions& o) {
   const auto cs = parseRange(o.cRange, "--c-range");
   const auto gs = parseRange(o.gammaRange, "--gamma-range");
   const auto nus = parseList(o.nuList, "--nu");
-  morphage::learn::NuSVRParams base;
+  morphage::NuSVRParams base;
   base.eps = o.eps;
   morphage_cli::ProgressBar bar("svr grid", !o.quiet);
-  const auto res = morphage::learn::gridSearchNuSVR(X, y, cs, gs, nus, o.folds, o.seed, base, bar.callback());
+  const auto res = morphage::gridSearchNuSVR(X, y, cs, gs, nus, o.folds, o.seed, base, bar.callback());
   bar.finish();
   nlohmann::json j;
   j["folds"] = o.folds;
@@ -116,7 +116,7 @@ void runGrid(const SvrOptions& o) {
   j["samples"] = X.rows();
   j["features"] = X.cols();
   j["eps"] = o.eps;
-  auto cell = [](const morphage::learn::GridCell& c) {
+  auto cell = [](const morphage::GridCell& c) {
     return nlohmann::json{{"log2c", c.log2C},     {"log2g", c.log2Gamma},
                           {"c", c.C},             {"gamma", c.gamma},
                           {"nu", c.nu},           {"mse", c.mse},
@@ -126,7 +126,7 @@ void runGrid(const SvrOptions& o) {
   for (const auto& c : res.cells) j["cells"].push_back(cell(c));
   j["best"] = cell(res.cells[res.best]);
   const std::string text = j.dump(2) + "\n";
-  morphage::io::writeAtomically(o.out, [&](std::ostream& s) { s << text; }, false);
+  morphage::writeAtomically(o.out, [&](std::ostream& s) { s << text; }, false);
   if (!o.quiet) {
     const auto& b = res.cells[res.best];
     std::fprintf(stderr, "svr grid: best log2c %g log2g %g nu %g: mse %.6g, correlation %.4f\n", b.log2C, b.log2Gamma,
@@ -135,8 +135,8 @@ void runGrid(const SvrOptions& o) {
 }
 
 void runPredict(const SvrOptions& o) {
-  const auto m = morphage::learn::readLibsvmModel<double>(o.model);
-  const RowMatrix X = morphage::io::readNpyMatrix<double>(o.x);
+  const auto m = morphage::readLibsvmModel<double>(o.model);
+  const RowMatrix X = morphage::readNpyMatrix<double>(o.x);
   if (X.cols() < m.dimension())
     throw morphage::InvalidArgument(o.x + ": samples have " + std::to_string(X.cols()) + " features, the model " +
                                     o.model + " uses " + std::to_string(m.dimension()));
@@ -146,7 +146,7 @@ void runPredict(const SvrOptions& o) {
     v = Eigen::VectorXd::Constant(X.rows(), -m.rho);
     G = RowMatrix::Zero(X.rows(), X.cols());
   } else {
-    const morphage::learn::SVRGradient<double> sg(m, X.cols());
+    const morphage::SVRGradient<double> sg(m, X.cols());
     // Batches keep the n x nsv distance matrix small.
     v.resize(X.rows());
     if (!o.grad.empty()) G.resize(X.rows(), X.cols());
@@ -162,8 +162,8 @@ void runPredict(const SvrOptions& o) {
       }
     }
   }
-  morphage::io::writeNpy(o.out, v.data(), {std::size_t(v.size())});
-  if (!o.grad.empty()) morphage::io::writeNpy(o.grad, G);
+  morphage::writeNpy(o.out, v.data(), {std::size_t(v.size())});
+  if (!o.grad.empty()) morphage::writeNpy(o.grad, G);
 }
 
 void setupSvr(CLI::App& app) {

@@ -1,11 +1,17 @@
-// The library conforms to its architecture (docs/architecture.md): a module never includes a
-// module above it. Scans every public header's #include lines.
+// The library conforms to its architecture (docs/architecture.md): modules sit on floors, a
+// module includes only modules on lower floors (never a sibling on its own floor), no header
+// reaches into another module's detail/, the module graph has no cycle, and its longest include
+// chain is at most five modules. Scans every public header's #include lines. Deprecated
+// forwarding headers at the 0.1 paths are left out: they exist to be removed.
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
-#include <cctype>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "support/test_support.hpp"
 
@@ -13,88 +19,146 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Which modules each module may include (itself always). Mirrors the table in
-// docs/architecture.md; change both together.
-const std::map<std::string, std::set<std::string>>& allowedDependencies() {
-  static const std::set<std::string> base{"config", "core"};
-  static const std::set<std::string> l1{"config", "core", "traits", "adaptors", "geometry", "image"};
-  static const auto with = [](std::set<std::string> s, std::initializer_list<const char*> more) {
-    for (const char* m : more) s.insert(m);
-    return s;
+// Floor of every module folder. Mirrors the table in docs/architecture.md; change both together.
+const std::map<std::string, int>& floors() {
+  static const std::map<std::string, int> f{
+      {"core", 0},     {"traits", 0},
+      {"linalg", 1},   {"optim", 1},        {"geometry", 1}, {"image", 1},   {"adaptors", 1},
+      {"io", 2},       {"model", 2},        {"learn", 2},
+      {"fitting", 3},  {"registration", 3}, {"capture", 3},  {"wrinkle", 3}, {"render", 3},
+      {"aging", 4},    {"synth", 4},
   };
-  static const std::set<std::string> l2 = with(l1, {"io", "model", "learn", "fitting"});
-  static const std::set<std::string> l3 = with(l2, {"registration", "capture", "wrinkle", "render"});
-  static const std::map<std::string, std::set<std::string>> rules{
-      {"config", {"config"}},
-      {"core", base},
-      {"traits", with(base, {"traits"})},
-      {"image", with(base, {"traits", "image"})},
-      {"geometry", with(base, {"traits", "adaptors", "geometry", "image"})},  // grids (distance transform) are images
-      {"adaptors", l1},
-      // io holds the model file formats too (statismo HDF5, BFM 2009 .mat return a PCAModel),
-      // so model itself must not include io (that would be a cycle).
-      {"io", with(l1, {"io", "model"})},
-      {"model", with(l1, {"model"})},
-      {"learn", with(l1, {"io", "learn"})},
-      {"fitting", l2},
-      {"registration", l3},
-      {"capture", l3},
-      {"wrinkle", l3},
-      {"render", l3},
-      {"aging", with(l3, {"aging"})},
-  };
-  return rules;
+  return f;
 }
 
-// "#include <morphage/io/obj.hpp>" -> "io", "#include \"morphage/config.hpp\"" -> "config", else "".
-std::string includedModule(const std::string& line) {
+struct Include {
+  std::string module;  // "io" for <morphage/io/obj.hpp>, "" for config.hpp or non-morphage
+  bool detail = false; // the path goes through a detail/ folder
+};
+
+// "#include <morphage/io/detail/x.hpp>" -> {"io", true}; config.hpp and other files -> {"", false}.
+Include parseInclude(const std::string& line) {
   std::size_t p = line.find_first_not_of(" \t");
-  if (p == std::string::npos || line[p] != '#') return "";
+  if (p == std::string::npos || line[p] != '#') return {};
   p = line.find_first_not_of(" \t", p + 1);
-  if (p == std::string::npos || line.compare(p, 7, "include") != 0) return "";
+  if (p == std::string::npos || line.compare(p, 7, "include") != 0) return {};
   p = line.find_first_not_of(" \t", p + 7);
-  if (p == std::string::npos || (line[p] != '<' && line[p] != '"')) return "";
-  if (line.compare(p + 1, 9, "morphage/") != 0) return "";
-  std::size_t b = p + 10, e = b;
-  while (e < line.size() && (std::islower(static_cast<unsigned char>(line[e])) || line[e] == '_')) ++e;
-  if (e == b || e >= line.size() || (line[e] != '/' && line[e] != '.')) return "";
-  return line.substr(b, e - b);
+  if (p == std::string::npos || (line[p] != '<' && line[p] != '"')) return {};
+  if (line.compare(p + 1, 9, "morphage/") != 0) return {};
+  const std::size_t b = p + 10;
+  const std::size_t e = line.find_first_of(">\"", b);
+  if (e == std::string::npos) return {};
+  const std::string path = line.substr(b, e - b);
+  const std::size_t slash = path.find('/');
+  if (slash == std::string::npos) return {};  // config.hpp, morphage.hpp
+  return {path.substr(0, slash), path.find("/detail/") != std::string::npos};
 }
 
-std::string moduleOf(const std::string& rel) {  // "io/detail/x.hpp" -> "io", "config.hpp" -> "config"
-  const auto slash = rel.find('/');
-  if (slash == std::string::npos) return rel.substr(0, rel.find('.'));
-  return rel.substr(0, slash);
+bool isDeprecatedForwarder(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  for (int i = 0; i < 4 && std::getline(in, line); ++i)
+    if (line.find("Deprecated forwarding header") != std::string::npos) return true;
+  return false;
 }
 
-}  // namespace
-
-TEST_CASE("architecture: no module includes a module above it", "[conformance][architecture]") {
-  const fs::path root = fs::path(MORPHAGE_SOURCE_DIR) / "include" / "morphage";
-  REQUIRE(fs::is_directory(root));
-  const auto& rules = allowedDependencies();
+struct Graph {
+  std::map<std::string, std::set<std::string>> edges;  // module -> modules it includes
   std::size_t headers = 0;
+};
+
+Graph scan(const fs::path& root, std::vector<std::string>& problems) {
+  Graph g;
   for (const auto& entry : fs::recursive_directory_iterator(root)) {
     if (!entry.is_regular_file() || entry.path().extension() != ".hpp") continue;
     const std::string rel = fs::relative(entry.path(), root).generic_string();
-    const std::string mod = moduleOf(rel);
-    if (mod == "morphage") continue;  // the umbrella header includes everything by design
-    ++headers;
-    INFO(rel);
-    const auto rule = rules.find(mod);
-    CHECK(rule != rules.end());  // a new top-level folder must be placed in the layering
-    if (rule == rules.end()) continue;
+    const auto slash = rel.find('/');
+    if (slash == std::string::npos) continue;  // config.hpp, the umbrella morphage.hpp
+    if (isDeprecatedForwarder(entry.path())) continue;
+    const std::string mod = rel.substr(0, slash);
+    ++g.headers;
+    g.edges[mod];
+    if (!floors().count(mod)) problems.push_back("morphage/" + rel + ": folder '" + mod + "' has no floor in the table");
     std::ifstream in(entry.path());
     std::string line;
     int lineNo = 0;
     while (std::getline(in, line)) {
       ++lineNo;
-      const std::string depModule = includedModule(line);
-      if (depModule.empty()) continue;
-      if (depModule == mod || rule->second.count(depModule)) continue;
-      FAIL_CHECK("morphage/" << rel << ":" << lineNo << " (module " << mod << ") includes module " << depModule
-                             << ", which is not below it (docs/architecture.md#dependency-rule)");
+      const Include inc = parseInclude(line);
+      if (inc.module.empty() || inc.module == mod) continue;
+      const std::string where = "morphage/" + rel + ":" + std::to_string(lineNo) + " (module " + mod + ")";
+      if (inc.detail) problems.push_back(where + " includes another module's detail/ header: " + line);
+      g.edges[mod].insert(inc.module);
+      const auto a = floors().find(mod), b = floors().find(inc.module);
+      if (a != floors().end() && b != floors().end() && b->second >= a->second)
+        problems.push_back(where + " includes module " + inc.module + " (floor " + std::to_string(b->second) +
+                           "), which is not below floor " + std::to_string(a->second) +
+                           " (docs/architecture.md#dependency-rule)");
     }
   }
-  CHECK(headers > 10);
+  return g;
+}
+
+// Longest chain (in modules) starting at `m`; reports a cycle through `stack`.
+int depth(const Graph& g, const std::string& m, std::map<std::string, int>& memo, std::vector<std::string>& stack,
+          std::vector<std::string>& problems) {
+  if (const auto it = memo.find(m); it != memo.end()) return it->second;
+  if (std::find(stack.begin(), stack.end(), m) != stack.end()) {
+    std::string cycle;
+    for (const auto& s : stack) cycle += s + " -> ";
+    problems.push_back("include cycle: " + cycle + m);
+    return 0;
+  }
+  stack.push_back(m);
+  int d = 1;
+  if (const auto it = g.edges.find(m); it != g.edges.end())
+    for (const auto& dep : it->second) d = std::max(d, 1 + depth(g, dep, memo, stack, problems));
+  stack.pop_back();
+  memo[m] = d;
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("architecture: floors, no detail/ across modules, no cycle, chains at most five modules",
+          "[conformance][architecture]") {
+  const fs::path root = fs::path(MORPHAGE_SOURCE_DIR) / "include" / "morphage";
+  REQUIRE(fs::is_directory(root));
+  std::vector<std::string> problems;
+  const Graph g = scan(root, problems);
+  CHECK(g.headers > 50);
+  std::map<std::string, int> memo;
+  int longest = 0;
+  std::string deepest;
+  for (const auto& [mod, deps] : g.edges) {
+    std::vector<std::string> stack;
+    const int d = depth(g, mod, memo, stack, problems);
+    if (d > longest) longest = d, deepest = mod;
+  }
+  INFO("deepest module: " << deepest << " (" << longest << " modules)");
+  CHECK(longest <= 5);
+  for (const auto& p : problems) FAIL_CHECK(p);
+}
+
+TEST_CASE("architecture: the checker itself sees what it must", "[conformance][architecture]") {
+  CHECK(parseInclude("#include <morphage/io/obj.hpp>").module == "io");
+  CHECK(parseInclude("  #  include \"morphage/io/detail/text_scan.hpp\"").detail);
+  CHECK(parseInclude("#include <morphage/config.hpp>").module.empty());
+  CHECK(parseInclude("#include <Eigen/Core>").module.empty());
+  CHECK(parseInclude("// #include <morphage/io/obj.hpp>").module.empty());
+  // A two-module cycle is reported, and depth counts modules, not edges.
+  Graph g;
+  g.edges["a"] = {"b"};
+  g.edges["b"] = {"a"};
+  std::map<std::string, int> memo;
+  std::vector<std::string> stack, problems;
+  depth(g, "a", memo, stack, problems);
+  CHECK(problems.size() == 1);
+  Graph chain;
+  chain.edges["x"] = {"y"};
+  chain.edges["y"] = {};
+  memo.clear();
+  problems.clear();
+  CHECK(depth(chain, "x", memo, stack, problems) == 2);
+  CHECK(problems.empty());
 }

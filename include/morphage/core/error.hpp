@@ -9,6 +9,9 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "morphage/config.hpp"
 
 namespace morphage {
 
@@ -80,18 +83,21 @@ public:
   explicit Cancelled(const std::string& what) : Error(what + ": cancelled") {}
 };
 
-namespace detail {
-/// Throws InvalidArgument naming `what` when `cond` is false.
+// ---- Argument checks: the one set every module uses, so a message reads the same everywhere. ----
+
+/// Throws InvalidArgument(what) when `cond` is false.
 inline void require(bool cond, const std::string& what) {
   if (!cond) throw InvalidArgument(what);
 }
-/// Throws InvalidArgument when any of the n values is NaN or infinite.
+
+/// Throws InvalidArgument when any of the n values is NaN or infinite, naming the first index.
 template <class Scalar>
 inline void requireFinite(const Scalar* data, std::size_t n, const std::string& what) {
   for (std::size_t i = 0; i < n; ++i)
     if (!std::isfinite(static_cast<double>(data[i])))
       throw InvalidArgument(what + ": non-finite value at index " + std::to_string(i));
 }
+
 /// Throws InvalidArgument when an Eigen matrix or array holds NaN or infinity, naming the
 /// first offending (row, column).
 template <class Derived>
@@ -102,5 +108,38 @@ inline void requireFinite(const Eigen::DenseBase<Derived>& m, const std::string&
         throw InvalidArgument(what + ": non-finite value at (" + std::to_string(r) + ", " +
                               std::to_string(c) + ")");
 }
+
+/// Throws InvalidArgument unless every entry of `indices` (one element per row: a triangle, an
+/// edge, ...) lies in [0, count), naming the first bad one, e.g.
+/// "TriangleMesh: face 12 corner 2 is 530, expected 0..467 (468 vertices)".
+template <class Derived>
+inline void requireIndicesInRange(const Eigen::DenseBase<Derived>& indices, long long count, const std::string& what,
+                                  const char* rowName = "face", const char* countName = "vertices") {
+  for (Eigen::Index r = 0; r < indices.rows(); ++r)
+    for (Eigen::Index c = 0; c < indices.cols(); ++c) {
+      const long long v = static_cast<long long>(indices(r, c));
+      if (v < 0 || v >= count)
+        throw InvalidArgument(what + ": " + rowName + " " + std::to_string(r) + " corner " + std::to_string(c) +
+                              " is " + std::to_string(v) + ", expected 0.." + std::to_string(count - 1) + " (" +
+                              std::to_string(count) + " " + countName + ")");
+    }
+}
+
+/// The same for a plain list of indices ("what: index 3 is -1, expected 0..9 (10 vertices)").
+template <class Int>
+inline void requireIndicesInRange(const std::vector<Int>& indices, long long count, const std::string& what,
+                                  const char* countName = "vertices") {
+  for (std::size_t i = 0; i < indices.size(); ++i) {
+    const long long v = static_cast<long long>(indices[i]);
+    if (v < 0 || v >= count)
+      throw InvalidArgument(what + ": index " + std::to_string(i) + " is " + std::to_string(v) + ", expected 0.." +
+                            std::to_string(count - 1) + " (" + std::to_string(count) + " " + countName + ")");
+  }
+}
+
+namespace detail {
+// Deprecated spellings of the checks above (morphage 0.1 had them here); removed in 0.3.
+using ::morphage::require;
+using ::morphage::requireFinite;
 }  // namespace detail
 }  // namespace morphage

@@ -29,14 +29,13 @@
 
 #include "morphage/core/error.hpp"
 #include "morphage/core/progress.hpp"
-#include "morphage/fitting/lbfgs.hpp"
-#include "morphage/fitting/levenberg_marquardt.hpp"
+#include "morphage/optim/lbfgs.hpp"
+#include "morphage/optim/levenberg_marquardt.hpp"
 #include "morphage/learn/linear_regression.hpp"
 #include "morphage/learn/svr_gradient.hpp"
 #include "morphage/learn/svr_model.hpp"
 
 namespace morphage {
-namespace fitting {
 
 /// Result of one attribute fit.
 struct AttributeFitResult {
@@ -57,27 +56,27 @@ public:
 
   /// k: number of model coefficients.
   explicit AttributeFitter(Eigen::Index k) : k_(k) {
-    ::morphage::detail::require(k >= 1, "AttributeFitter: need at least one coefficient");
+    morphage::require(k >= 1, "AttributeFitter: need at least one coefficient");
   }
 
   Eigen::Index numCoefficients() const { return k_; }
 
   /// Adds an SVR attribute (RBF, LIBSVM model) over the k coefficients.
   template <class S>
-  void addAttribute(const std::string& name, const learn::SVRModel<S>& model) {
-    ::morphage::detail::require(model.dimension() <= k_, "AttributeFitter::addAttribute(" + name + "): the model uses " +
+  void addAttribute(const std::string& name, const SVRModel<S>& model) {
+    morphage::require(model.dimension() <= k_, "AttributeFitter::addAttribute(" + name + "): the model uses " +
                                                  std::to_string(model.dimension()) + " features, there are " +
                                                  std::to_string(k_) + " coefficients");
     Attr a;
     a.name = name;
-    a.svr = learn::SVRGradient<double>(model, k_);
+    a.svr = SVRGradient<double>(model, k_);
     a.isSvr = true;
     insert(std::move(a));
   }
   /// Adds a linear attribute a(alpha) = w^T alpha + b (thesis 4.1; the comparison of Figure 6.1).
   template <class S>
-  void addAttribute(const std::string& name, const learn::LinearRegression<S>& lin) {
-    ::morphage::detail::require(lin.weights.size() == k_, "AttributeFitter::addAttribute(" + name + "): " +
+  void addAttribute(const std::string& name, const LinearRegression<S>& lin) {
+    morphage::require(lin.weights.size() == k_, "AttributeFitter::addAttribute(" + name + "): " +
                                                   std::to_string(lin.weights.size()) + " weights for " +
                                                   std::to_string(k_) + " coefficients");
     Attr a;
@@ -98,8 +97,8 @@ public:
   /// Target value a_i for an attribute (weight w, default 1).
   void setTarget(const std::string& name, double value, double weight = 1.0) {
     Attr& a = get(name, "setTarget");
-    ::morphage::detail::require(std::isfinite(value), "AttributeFitter::setTarget(" + name + "): target is not finite");
-    ::morphage::detail::require(weight >= 0 && std::isfinite(weight), "AttributeFitter::setTarget(" + name + "): weight must be >= 0");
+    morphage::require(std::isfinite(value), "AttributeFitter::setTarget(" + name + "): target is not finite");
+    morphage::require(weight >= 0 && std::isfinite(weight), "AttributeFitter::setTarget(" + name + "): weight must be >= 0");
     a.mode = Mode::Set;
     a.target = value;
     a.weight = weight;
@@ -121,7 +120,7 @@ public:
   template <class DM, class DB, class DS>
   void setShapeModel(const Eigen::MatrixBase<DM>& mean, const Eigen::MatrixBase<DB>& basis,
                      const Eigen::MatrixBase<DS>& stddev) {
-    ::morphage::detail::require(basis.cols() == k_ && stddev.size() == k_ && basis.rows() == mean.size(),
+    morphage::require(basis.cols() == k_ && stddev.size() == k_ && basis.rows() == mean.size(),
                     "AttributeFitter::setShapeModel: expected mean (n), basis (n x " + std::to_string(k_) +
                         "), stddev (" + std::to_string(k_) + "), got " + std::to_string(mean.size()) + ", " +
                         std::to_string(basis.rows()) + " x " + std::to_string(basis.cols()) + ", " +
@@ -135,8 +134,8 @@ public:
 
   /// Adds w (g(shape) - target)^2; needs setShapeModel first.
   void addMeasurement(const std::string& name, Measurement g, double target, double weight = 1.0) {
-    ::morphage::detail::require(B_.cols() == k_, "AttributeFitter::addMeasurement(" + name + "): call setShapeModel first");
-    ::morphage::detail::require(bool(g), "AttributeFitter::addMeasurement(" + name + "): empty function");
+    morphage::require(B_.cols() == k_, "AttributeFitter::addMeasurement(" + name + "): call setShapeModel first");
+    morphage::require(bool(g), "AttributeFitter::addMeasurement(" + name + "): empty function");
     requireWeight(weight, "measurement " + name);
     measurements_.push_back({name, std::move(g), target, weight});
   }
@@ -145,14 +144,14 @@ public:
   /// coefficients (a RidgeMap's matrix), beta (ms) the given skull's coefficients.
   template <class DM, class DB>
   void setSkullTerm(const Eigen::MatrixBase<DM>& M, const Eigen::MatrixBase<DB>& beta, double lambda = 1.0) {
-    ::morphage::detail::require(M.cols() == k_ && M.rows() == beta.size(),
+    morphage::require(M.cols() == k_ && M.rows() == beta.size(),
                     "AttributeFitter::setSkullTerm: M must be ms x " + std::to_string(k_) + " and beta ms, got " +
                         std::to_string(M.rows()) + " x " + std::to_string(M.cols()) + " and " + std::to_string(beta.size()));
     requireWeight(lambda, "skull");
     M_ = M.template cast<double>();
     beta_ = beta.template cast<double>();
-    ::morphage::detail::requireFinite(M_, "AttributeFitter::setSkullTerm: M");
-    ::morphage::detail::requireFinite(beta_, "AttributeFitter::setSkullTerm: beta");
+    morphage::requireFinite(M_, "AttributeFitter::setSkullTerm: M");
+    morphage::requireFinite(beta_, "AttributeFitter::setSkullTerm: beta");
     lambdaS_ = lambda;
   }
   void clearSkullTerm() { M_.resize(0, 0); beta_.resize(0); lambdaS_ = 0; }
@@ -228,7 +227,7 @@ private:
   struct Attr {
     std::string name;
     bool isSvr = true;
-    learn::SVRGradient<double> svr;
+    SVRGradient<double> svr;
     Vector w;
     double b = 0;
     Mode mode = Mode::Free;
@@ -357,7 +356,7 @@ private:
       int evals = 1;
       E = rho.squaredNorm() + priorEnergy(a);
       const double lam = lId + lP;
-      detail::NielsenDamping damping{1e-6 * std::max(1e-12, V.rowwise().squaredNorm().maxCoeff()) + 1e-12};
+      NielsenDamping damping{1e-6 * std::max(1e-12, V.rowwise().squaredNorm().maxCoeff()) + 1e-12};
       double& mu = damping.mu;
       for (int it = 0; it < maxIter; ++it) {
         const Vector b = -(V.transpose() * rho + 0.5 * priorGradient(a));
@@ -450,8 +449,8 @@ private:
   }
 
   void insert(Attr a) {
-    ::morphage::detail::require(!a.name.empty(), "AttributeFitter: attribute names must not be empty");
-    ::morphage::detail::require(!hasAttribute(a.name), "AttributeFitter: attribute '" + a.name + "' added twice");
+    morphage::require(!a.name.empty(), "AttributeFitter: attribute names must not be empty");
+    morphage::require(!hasAttribute(a.name), "AttributeFitter: attribute '" + a.name + "' added twice");
     attrs_.push_back(std::move(a));
   }
   const Attr* find(const std::string& name) const {
@@ -468,12 +467,12 @@ private:
                           (known.empty() ? "none" : known) + ")");
   }
   void checkAlpha(const Vector& a, const char* what) const {
-    ::morphage::detail::require(a.size() == k_, std::string("AttributeFitter::") + what + ": coefficient vector has " +
+    morphage::require(a.size() == k_, std::string("AttributeFitter::") + what + ": coefficient vector has " +
                                         std::to_string(a.size()) + " entries, expected " + std::to_string(k_));
-    ::morphage::detail::requireFinite(a, std::string("AttributeFitter::") + what + ": coefficients");
+    morphage::requireFinite(a, std::string("AttributeFitter::") + what + ": coefficients");
   }
   static void requireWeight(double w, const std::string& what) {
-    ::morphage::detail::require(w >= 0 && std::isfinite(w), "AttributeFitter: " + what + " weight must be finite and >= 0, got " +
+    morphage::require(w >= 0 && std::isfinite(w), "AttributeFitter: " + what + " weight must be finite and >= 0, got " +
                                                     std::to_string(w));
   }
 
@@ -487,5 +486,4 @@ private:
   int gaussNewtonIterations_ = 30;
 };
 
-}  // namespace fitting
 }  // namespace morphage

@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 
 namespace morphage {
 
@@ -129,7 +129,7 @@ inline CompressedAdjacency vertexFaceAdjacencyOf(const TriangleMatrix& F, Eigen:
 /// ascending. Isolated vertices have empty rows. O(#F log #F).
 template <class M>
 CompressedAdjacency vertexAdjacency(const M& mesh) {
-  const auto F = detail::validatedFaces(mesh, "vertexAdjacency");
+  const auto F = validatedFaces(mesh, "vertexAdjacency");
   return detail::vertexAdjacencyOf(F, Eigen::Index(mesh_traits<M>::num_vertices(mesh)));
 }
 
@@ -137,14 +137,33 @@ CompressedAdjacency vertexAdjacency(const M& mesh) {
 /// once. O(#F log #F).
 template <class M>
 CompressedAdjacency vertexFaceAdjacency(const M& mesh) {
-  const auto F = detail::validatedFaces(mesh, "vertexFaceAdjacency");
+  const auto F = validatedFaces(mesh, "vertexFaceAdjacency");
   return detail::vertexFaceAdjacencyOf(F, Eigen::Index(mesh_traits<M>::num_vertices(mesh)));
 }
 
 /// Edge list with face incidence and the face-to-edge map. O(#F log #F).
-template <class M>
+template <class M, std::enable_if_t<!is_eigen_dense_v<M>, int> = 0>
 MeshEdges meshEdges(const M& mesh) {
-  return detail::meshEdgesOf(detail::validatedFaces(mesh, "meshEdges"));
+  return detail::meshEdgesOf(validatedFaces(mesh, "meshEdges"));
+}
+
+/// vertexAdjacency() of the triangles F (#F by 3) over numVertices vertices, libigl style.
+template <class DF>
+CompressedAdjacency vertexAdjacency(const Eigen::MatrixBase<DF>& F, Eigen::Index numVertices) {
+  return detail::vertexAdjacencyOf(validatedTriangles(F, numVertices, "vertexAdjacency"), numVertices);
+}
+
+/// vertexFaceAdjacency() of the triangles F (#F by 3) over numVertices vertices.
+template <class DF>
+CompressedAdjacency vertexFaceAdjacency(const Eigen::MatrixBase<DF>& F, Eigen::Index numVertices) {
+  return detail::vertexFaceAdjacencyOf(validatedTriangles(F, numVertices, "vertexFaceAdjacency"), numVertices);
+}
+
+/// meshEdges() of the triangles F (#F by 3); indices must be >= 0 (the vertex count is not needed).
+template <class DF>
+MeshEdges meshEdges(const Eigen::MatrixBase<DF>& F) {
+  const long long maxIndex = F.size() > 0 ? static_cast<long long>(F.maxCoeff()) : -1;
+  return detail::meshEdgesOf(validatedTriangles(F, Eigen::Index(maxIndex + 1), "meshEdges"));
 }
 
 }  // namespace morphage

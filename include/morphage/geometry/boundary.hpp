@@ -40,14 +40,14 @@ inline Eigen::Matrix<std::int32_t, Eigen::Dynamic, 2, Eigen::RowMajor> boundaryE
 /// mesh they run head to tail around each hole). Ordered as in meshEdges(). O(#F log #F).
 template <class M>
 Eigen::Matrix<std::int32_t, Eigen::Dynamic, 2, Eigen::RowMajor> boundaryEdges(const M& mesh) {
-  const auto F = detail::validatedFaces(mesh, "boundaryEdges");
+  const auto F = validatedFaces(mesh, "boundaryEdges");
   return detail::boundaryEdgesOf(F, detail::meshEdgesOf(F));
 }
 
 /// Flag per vertex (#V): true when the vertex lies on a boundary edge.
 template <class M>
 Eigen::Array<bool, Eigen::Dynamic, 1> boundaryVertices(const M& mesh) {
-  const auto F = detail::validatedFaces(mesh, "boundaryVertices");
+  const auto F = validatedFaces(mesh, "boundaryVertices");
   const auto B = detail::boundaryEdgesOf(F, detail::meshEdgesOf(F));
   Eigen::Array<bool, Eigen::Dynamic, 1> flag =
       Eigen::Array<bool, Eigen::Dynamic, 1>::Constant(Eigen::Index(mesh_traits<M>::num_vertices(mesh)), false);
@@ -63,7 +63,7 @@ Eigen::Array<bool, Eigen::Dynamic, 1> boundaryVertices(const M& mesh) {
 /// can leave an open chain; it is returned as a loop that does not close. O(#F log #F).
 template <class M>
 std::vector<std::vector<std::int32_t>> boundaryLoops(const M& mesh) {
-  const auto F = detail::validatedFaces(mesh, "boundaryLoops");
+  const auto F = validatedFaces(mesh, "boundaryLoops");
   const auto B = detail::boundaryEdgesOf(F, detail::meshEdgesOf(F));
   const Eigen::Index nv = Eigen::Index(mesh_traits<M>::num_vertices(mesh));
   // Outgoing boundary half-edges per start vertex (CSR).

@@ -4,7 +4,7 @@
 
 #include <Eigen/Geometry>
 
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 
 namespace morphage {
 

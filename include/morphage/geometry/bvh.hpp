@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "morphage/core/parallel_for.hpp"
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 
 namespace morphage {
 
@@ -69,19 +69,15 @@ public:
   /// Builds over any adapted mesh. Throws InvalidArgument for bad indices or non-finite vertices.
   template <class M, class = std::enable_if_t<is_mesh_v<M>>>
   explicit BVH(const M& mesh, const BVHOptions& options = {}) {
-    const auto V = detail::validatedVertices(mesh, "BVH");
-    const auto F = detail::validatedFaces(mesh, std::size_t(V.rows()), "BVH");
+    const auto V = validatedVertices(mesh, "BVH");
+    const auto F = validatedFaces(mesh, std::size_t(V.rows()), "BVH");
     build(V.template cast<S>(), F, options);
   }
 
   /// Builds from #V by 3 positions and #F by 3 indices (validated).
   BVH(const PointMatrix<S>& V, const TriangleMatrix& F, const BVHOptions& options = {}) {
-    ::morphage::detail::requireFinite(V, "BVH vertices");
-    for (Eigen::Index f = 0; f < F.rows(); ++f)
-      for (int k = 0; k < 3; ++k)
-        if (F(f, k) < 0 || F(f, k) >= V.rows())
-          throw InvalidArgument("BVH: face " + std::to_string(f) + " references vertex " + std::to_string(F(f, k)) +
-                                " of " + std::to_string(V.rows()));
+    morphage::requireFinite(V, "BVH vertices");
+    requireIndicesInRange(F, V.rows(), "BVH");
     build(V, F, options);
   }
 

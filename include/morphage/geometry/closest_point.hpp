@@ -21,11 +21,13 @@
 
 #include <nanoflann.hpp>
 
+#include "morphage/core/constants.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/core/parallel_for.hpp"
 #include "morphage/geometry/adjacency.hpp"
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 #include "morphage/geometry/normals.hpp"
+#include "morphage/geometry/point_cloud_normals.hpp"
 #include "morphage/geometry/point_triangle.hpp"
 
 namespace morphage {
@@ -42,18 +44,6 @@ struct ClosestPoint {
   bool valid() const noexcept { return face >= 0; }
 };
 
-namespace detail {
-/// nanoflann dataset over the rows of a #N by 3 row-major matrix (held by pointer: the owner,
-/// ClosestPointQuery, keeps the matrix alive for the tree's whole life).
-template <class S>
-struct RowCloud {
-  const PointMatrix<S>* rows = nullptr;
-  std::size_t kdtree_get_point_count() const { return std::size_t(rows->rows()); }
-  S kdtree_get_pt(std::size_t i, std::size_t d) const { return (*rows)(Eigen::Index(i), Eigen::Index(d)); }
-  template <class BBox>
-  bool kdtree_get_bbox(BBox&) const { return false; }
-};
-}  // namespace detail
 
 /// Closest-point queries against a fixed target (a triangle mesh, or a point cloud when it has
 /// no faces). Build once, query from many threads (queries are const and thread-safe).
@@ -62,20 +52,14 @@ class ClosestPointQuery {
 public:
   using Vec3 = Eigen::Matrix<S, 3, 1>;
 
-  /// Builds the search structure. `F` may be empty (point cloud; normals by PCA of
-  /// `cloudNormalNeighbours` nearest points, oriented consistently by propagation and outwards
-  /// from the centroid; a point is on the cloud's boundary when its neighbours leave an empty
-  /// sector wider than 0.8 pi around it in the tangent plane).
+  /// Builds the search structure. `F` may be empty (point cloud; normals and boundary flags by
+  /// estimatePointCloudNormals with `cloudNormalNeighbours` neighbours).
   /// Throws InvalidArgument for bad input.
   ClosestPointQuery(const PointMatrix<S>& V, const TriangleMatrix& F, int cloudNormalNeighbours = 16)
       : V_(V), F_(F) {
     if (V_.rows() == 0) throw InvalidArgument("ClosestPointQuery: the target has no vertices");
-    ::morphage::detail::requireFinite(V_, "ClosestPointQuery target vertices");
-    for (Eigen::Index f = 0; f < F_.rows(); ++f)
-      for (int k = 0; k < 3; ++k)
-        if (F_(f, k) < 0 || F_(f, k) >= V_.rows())
-          throw InvalidArgument("ClosestPointQuery: face " + std::to_string(f) + " references vertex " +
-                                std::to_string(F_(f, k)) + " of " + std::to_string(V_.rows()));
+    morphage::requireFinite(V_, "ClosestPointQuery target vertices");
+    requireIndicesInRange(F_, V_.rows(), "ClosestPointQuery");
     if (F_.rows() > 0) buildMesh();
     else buildCloud(cloudNormalNeighbours);
   }
@@ -210,8 +194,8 @@ private:
   }
 
   void buildMesh() {
-    FN_ = detail::faceNormalsOf(V_, F_);
-    N_ = detail::vertexNormalsOf(V_, F_, NormalWeighting::Area, nullptr);
+    FN_ = ::morphage::faceNormals(V_, F_);
+    N_ = ::morphage::vertexNormals(V_, F_, NormalWeighting::Area);
     centroids_.resize(F_.rows(), 3);
     maxRadius_ = 0;
     for (Eigen::Index f = 0; f < F_.rows(); ++f) {
@@ -240,94 +224,17 @@ private:
   }
 
   void buildCloud(int neighbours) {
+    PointCloudNormalOptions opt;
+    opt.neighbours = std::max(3, neighbours);
+    PointCloudNormals<S> est = estimatePointCloudNormals(V_, opt);
+    N_ = std::move(est.normals);
+    boundaryVertex_ = std::move(est.boundary);
+    spacing_ = std::move(est.spacing);
     cloud_.rows = &V_;
     tree_ = std::make_unique<Tree>(3, cloud_, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree_->buildIndex();
-    const std::size_t k = std::min<std::size_t>(std::size_t(std::max(3, neighbours)), std::size_t(V_.rows()));
-    N_.setZero(V_.rows(), 3);
-    boundaryVertex_.assign(std::size_t(V_.rows()), 0);
-    if (k < 3) return;
-    std::vector<std::uint32_t> knn(std::size_t(V_.rows()) * k, 0);
-    std::vector<std::uint8_t> count(std::size_t(V_.rows()), 0);
-    spacing_.assign(std::size_t(V_.rows()), S(0));
-    parallel_for<Eigen::Index>(0, V_.rows(), [&](Eigen::Index i) {
-      std::uint32_t* idx = knn.data() + std::size_t(i) * k;
-      std::vector<S> d2(k);
-      const Vec3 p = V_.row(i).transpose();
-      const std::size_t got = tree_->knnSearch(p.data(), k, idx, d2.data());
-      count[std::size_t(i)] = std::uint8_t(got);
-      // local spacing: half the mean distance to the neighbours (idx[0] is p itself)
-      S sum = 0;
-      for (std::size_t j = 1; j < got; ++j) sum += std::sqrt(d2[j]);
-      spacing_[std::size_t(i)] = got > 1 ? S(0.5) * sum / S(got - 1) : S(0);
-      Vec3 mean = Vec3::Zero();
-      for (std::size_t j = 0; j < got; ++j) mean += V_.row(Eigen::Index(idx[j])).transpose();
-      mean /= S(got);
-      Eigen::Matrix<S, 3, 3> C = Eigen::Matrix<S, 3, 3>::Zero();
-      for (std::size_t j = 0; j < got; ++j) {
-        const Vec3 d = V_.row(Eigen::Index(idx[j])).transpose() - mean;
-        C += d * d.transpose();
-      }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<S, 3, 3>> es(C);
-      N_.row(i) = es.eigenvectors().col(0).normalized().transpose();  // smallest eigenvalue
-      // Boundary: a wide empty sector around p among its neighbours, seen in the tangent plane.
-      const Vec3 t1 = es.eigenvectors().col(2), t2 = es.eigenvectors().col(1);
-      std::vector<double> angles;
-      for (std::size_t j = 0; j < got; ++j) {
-        const Vec3 d = V_.row(Eigen::Index(idx[j])).transpose() - p;
-        if (d.squaredNorm() > S(0)) angles.push_back(std::atan2(double(d.dot(t2)), double(d.dot(t1))));
-      }
-      std::sort(angles.begin(), angles.end());
-      double gap = angles.empty() ? 7.0 : angles.front() + 2 * 3.14159265358979323846 - angles.back();
-      for (std::size_t j = 1; j < angles.size(); ++j) gap = std::max(gap, angles[j] - angles[j - 1]);
-      boundaryVertex_[std::size_t(i)] = gap > cloudBoundaryGap ? 1 : 0;
-    }, Eigen::Index(256));
-    orientCloudNormals(knn, count, k);
   }
 
-  /// Consistent normal orientation (Hoppe et al. 1992): grow a tree over the k-nearest-neighbour
-  /// graph, always taking the neighbour whose normal is most parallel next, and flip normals to
-  /// agree with their parent. Each connected part starts at its point farthest from the cloud's
-  /// centroid, oriented away from the centroid (outwards for closed and for open, mask-like scans).
-  void orientCloudNormals(const std::vector<std::uint32_t>& knn, const std::vector<std::uint8_t>& count, std::size_t k) {
-    const Eigen::Index n = V_.rows();
-    const Vec3 centroid = V_.colwise().mean().transpose();
-    std::vector<std::int32_t> order(static_cast<std::size_t>(n));
-    for (Eigen::Index i = 0; i < n; ++i) order[std::size_t(i)] = std::int32_t(i);
-    std::vector<S> radius(static_cast<std::size_t>(n));
-    for (Eigen::Index i = 0; i < n; ++i) radius[std::size_t(i)] = (V_.row(i).transpose() - centroid).squaredNorm();
-    std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
-      return radius[std::size_t(a)] > radius[std::size_t(b)] || (radius[std::size_t(a)] == radius[std::size_t(b)] && a < b);
-    });
-    std::vector<std::uint8_t> done(static_cast<std::size_t>(n), 0);
-    using Item = std::pair<S, std::pair<std::int32_t, std::int32_t>>;  // (cost, (node, parent))
-    std::vector<Item> heap;
-    const auto cmp = [](const Item& a, const Item& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); };
-    for (std::int32_t seed : order) {
-      if (done[std::size_t(seed)]) continue;
-      const Vec3 out = V_.row(seed).transpose() - centroid;
-      if (N_.row(seed).dot(out.transpose()) < S(0)) N_.row(seed) *= S(-1);
-      heap.clear();
-      heap.push_back({S(0), {seed, seed}});
-      while (!heap.empty()) {
-        std::pop_heap(heap.begin(), heap.end(), cmp);
-        const Item it = heap.back();
-        heap.pop_back();
-        const std::int32_t i = it.second.first, parent = it.second.second;
-        if (done[std::size_t(i)]) continue;
-        done[std::size_t(i)] = 1;
-        if (i != parent && N_.row(i).dot(N_.row(parent)) < S(0)) N_.row(i) *= S(-1);
-        for (std::size_t j = 0; j < count[std::size_t(i)]; ++j) {
-          const std::int32_t q = std::int32_t(knn[std::size_t(i) * k + j]);
-          if (done[std::size_t(q)]) continue;
-          heap.push_back({S(1) - std::abs(N_.row(i).dot(N_.row(q))), {q, i}});
-          std::push_heap(heap.begin(), heap.end(), cmp);
-        }
-      }
-    }
-  }
-
-  static constexpr double cloudBoundaryGap = 0.8 * 3.14159265358979323846;
   PointMatrix<S> V_;
   TriangleMatrix F_;
   PointMatrix<S> N_, FN_, centroids_;
@@ -343,9 +250,9 @@ private:
 template <class M>
 std::vector<ClosestPoint<mesh_scalar_t<M>>> closestPoints(const M& target, const PointMatrix<mesh_scalar_t<M>>& P) {
   using S = mesh_scalar_t<M>;
-  const PointMatrix<S> V = detail::validatedVertices(target, "closestPoints target");
-  const TriangleMatrix F = detail::validatedFaces(target, std::size_t(V.rows()), "closestPoints target");
-  ::morphage::detail::requireFinite(P, "closestPoints queries");
+  const PointMatrix<S> V = validatedVertices(target, "closestPoints target");
+  const TriangleMatrix F = validatedFaces(target, std::size_t(V.rows()), "closestPoints target");
+  morphage::requireFinite(P, "closestPoints queries");
   ClosestPointQuery<S> q(V, F);
   std::vector<ClosestPoint<S>> out(std::size_t(P.rows()));
   parallel_for<Eigen::Index>(0, P.rows(), [&](Eigen::Index i) { out[std::size_t(i)] = q.closest(P.row(i).transpose()); },

@@ -10,7 +10,7 @@
 #include <limits>
 #include <vector>
 
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 
 namespace morphage {
 
@@ -93,8 +93,8 @@ PointMatrix<S> vertexNormalsOf(const PointMatrix<S>& V, const TriangleMatrix& F,
 /// O(#F). Throws InvalidArgument for out-of-range indices or non-finite vertices.
 template <class M>
 PointMatrix<mesh_scalar_t<M>> faceNormals(const M& mesh) {
-  const auto V = detail::validatedVertices(mesh, "faceNormals");
-  const auto F = detail::validatedFaces(mesh, std::size_t(V.rows()), "faceNormals");
+  const auto V = validatedVertices(mesh, "faceNormals");
+  const auto F = validatedFaces(mesh, std::size_t(V.rows()), "faceNormals");
   return detail::faceNormalsOf(V, F);
 }
 
@@ -105,9 +105,25 @@ PointMatrix<mesh_scalar_t<M>> faceNormals(const M& mesh) {
 template <class M>
 PointMatrix<mesh_scalar_t<M>> vertexNormals(const M& mesh, NormalWeighting weighting = NormalWeighting::Angle,
                                             std::vector<std::int32_t>* verticesWithoutNormal = nullptr) {
-  const auto V = detail::validatedVertices(mesh, "vertexNormals");
-  const auto F = detail::validatedFaces(mesh, std::size_t(V.rows()), "vertexNormals");
+  const auto V = validatedVertices(mesh, "vertexNormals");
+  const auto F = validatedFaces(mesh, std::size_t(V.rows()), "vertexNormals");
   return detail::vertexNormalsOf(V, F, weighting, verticesWithoutNormal);
+}
+
+/// faceNormals() of the arrays V (#V by 3) and F (#F by 3), libigl style.
+template <class DV, class DF>
+PointMatrix<typename DV::Scalar> faceNormals(const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F) {
+  const auto P = validatedPoints(V, "faceNormals");
+  return detail::faceNormalsOf(P, validatedTriangles(F, P.rows(), "faceNormals"));
+}
+
+/// vertexNormals() of the arrays V (#V by 3) and F (#F by 3), libigl style.
+template <class DV, class DF>
+PointMatrix<typename DV::Scalar> vertexNormals(const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F,
+                                               NormalWeighting weighting = NormalWeighting::Angle,
+                                               std::vector<std::int32_t>* verticesWithoutNormal = nullptr) {
+  const auto P = validatedPoints(V, "vertexNormals");
+  return detail::vertexNormalsOf(P, validatedTriangles(F, P.rows(), "vertexNormals"), weighting, verticesWithoutNormal);
 }
 
 }  // namespace morphage

@@ -32,9 +32,8 @@ struct TriangleClosestPoint {
   TriangleRegion region;               ///< the feature q lies on
 };
 
-namespace detail {
-/// Closest point on segment a-b; t in [0, 1] is the parameter from a. Degenerate segments
-/// (a == b) return a.
+/// Parameter t in [0, 1] from a of the point on segment a-b closest to p. Degenerate segments
+/// (a == b) give 0.
 template <class S>
 inline S closestParamOnSegment(const Eigen::Matrix<S, 3, 1>& p, const Eigen::Matrix<S, 3, 1>& a,
                                const Eigen::Matrix<S, 3, 1>& b) {
@@ -46,6 +45,8 @@ inline S closestParamOnSegment(const Eigen::Matrix<S, 3, 1>& p, const Eigen::Mat
   if (t > S(1)) t = S(1);
   return t;
 }
+
+namespace detail {
 
 /// Fallback for zero-area triangles: the best of the three edges.
 template <class S>

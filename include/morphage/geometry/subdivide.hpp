@@ -31,13 +31,10 @@ Triangles splitTriangles(const Triangles& tri, std::int64_t count, AddMidpoint&&
     mid.emplace(key, id);
     return id;
   };
+  requireIndicesInRange(tri, count, std::string("subdivideMidpoint: ") + what, "triangle", "points");
   Triangles out(4 * tri.rows(), 3);
   for (Eigen::Index f = 0; f < tri.rows(); ++f) {
     const auto a = tri(f, 0), b = tri(f, 1), c = tri(f, 2);
-    for (const auto v : {a, b, c})
-      if (v < 0 || v >= count)
-        throw InvalidArgument(std::string("subdivideMidpoint: ") + what + " " + std::to_string(f) + " has index " +
-                              std::to_string(v) + ", expected 0.." + std::to_string(count - 1));
     const auto ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
     out.row(4 * f) << a, ab, ca;
     out.row(4 * f + 1) << ab, b, bc;

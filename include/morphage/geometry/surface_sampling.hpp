@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "morphage/core/random.hpp"
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 
 namespace morphage {
 
@@ -32,8 +32,8 @@ struct SurfaceSamples {
 template <class M>
 SurfaceSamples<mesh_scalar_t<M>> sampleSurface(const M& mesh, std::size_t count, Random& rng) {
   using S = mesh_scalar_t<M>;
-  const auto V = detail::validatedVertices(mesh, "sampleSurface");
-  const auto F = detail::validatedFaces(mesh, std::size_t(V.rows()), "sampleSurface");
+  const auto V = validatedVertices(mesh, "sampleSurface");
+  const auto F = validatedFaces(mesh, std::size_t(V.rows()), "sampleSurface");
   // Cumulative areas in double so the CDF of a float mesh with many faces stays monotone/exact.
   std::vector<double> cdf(std::size_t(F.rows()));
   double total = 0.0;

@@ -4,7 +4,7 @@
 
 #include <Eigen/Core>
 
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 
 namespace morphage {
 
@@ -13,8 +13,8 @@ namespace morphage {
 template <class M>
 Eigen::Matrix<mesh_scalar_t<M>, Eigen::Dynamic, 1> triangleAreas(const M& mesh) {
   using S = mesh_scalar_t<M>;
-  const auto V = detail::validatedVertices(mesh, "triangleAreas");
-  const auto F = detail::validatedFaces(mesh, std::size_t(V.rows()), "triangleAreas");
+  const auto V = validatedVertices(mesh, "triangleAreas");
+  const auto F = validatedFaces(mesh, std::size_t(V.rows()), "triangleAreas");
   Eigen::Matrix<S, Eigen::Dynamic, 1> A(F.rows());
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     const Eigen::Matrix<S, 3, 1> a = V.row(F(f, 0)).transpose(), b = V.row(F(f, 1)).transpose(),

@@ -44,22 +44,14 @@ struct TriangleMesh {
   /// Throws InvalidArgument when an index is out of range, an attribute has the wrong row count
   /// or a coordinate is not finite. Readers call it; so should code that builds meshes by hand.
   void validate(const std::string& what = "TriangleMesh") const {
-    ::morphage::detail::requireFinite(vertices, what + " vertices");
+    morphage::requireFinite(vertices, what + " vertices");
     const Index nv = Index(vertices.rows());
-    for (Eigen::Index f = 0; f < faces.rows(); ++f)
-      for (int k = 0; k < 3; ++k)
-        if (faces(f, k) < 0 || faces(f, k) >= nv)
-          throw InvalidArgument(what + ": face " + std::to_string(f) + " corner " + std::to_string(k) +
-                                " references vertex " + std::to_string(faces(f, k)) + " of " + std::to_string(nv));
+    requireIndicesInRange(faces, nv, what);
     if (uvFaces.rows() > 0) {
       if (uvFaces.rows() != faces.rows())
         throw InvalidArgument(what + ": uvFaces has " + std::to_string(uvFaces.rows()) + " rows, expected " +
                               std::to_string(faces.rows()));
-      for (Eigen::Index f = 0; f < uvFaces.rows(); ++f)
-        for (int k = 0; k < 3; ++k)
-          if (uvFaces(f, k) < 0 || uvFaces(f, k) >= Index(uvs.rows()))
-            throw InvalidArgument(what + ": uv face " + std::to_string(f) + " references uv " +
-                                  std::to_string(uvFaces(f, k)) + " of " + std::to_string(uvs.rows()));
+      requireIndicesInRange(uvFaces, uvs.rows(), what, "uv face", "uvs");
     } else if (uvs.rows() > 0 && uvs.rows() != vertices.rows()) {
       throw InvalidArgument(what + ": " + std::to_string(uvs.rows()) + " per-vertex UVs for " +
                             std::to_string(vertices.rows()) + " vertices");

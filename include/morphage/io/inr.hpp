@@ -22,7 +22,6 @@
 #include "morphage/core/error.hpp"
 
 namespace morphage {
-namespace io {
 
 /// A scalar volume read from an Inrimage file. Voxel (x, y, z) is values[x + dims[0] * (y + dims[1] * z)].
 struct InrVolume {
@@ -206,5 +205,4 @@ inline InrVolume readInr(const std::string& path) {
   return parseInr(ss.str(), path);
 }
 
-}  // namespace io
 }  // namespace morphage

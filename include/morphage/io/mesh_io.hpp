@@ -8,14 +8,13 @@
 
 #include "morphage/core/error.hpp"
 #include "morphage/geometry/triangle_mesh.hpp"
-#include "morphage/io/atomic_file.hpp"
+#include "morphage/core/atomic_file.hpp"
 #include "morphage/io/detail/text_scan.hpp"
 #include "morphage/io/obj.hpp"
 #include "morphage/io/off.hpp"
 #include "morphage/io/ply.hpp"
 
 namespace morphage {
-namespace io {
 
 /// Mesh file formats readMesh/writeMesh know.
 enum class MeshFormat { OBJ, PLY, OFF };
@@ -30,7 +29,7 @@ struct MeshWriteOptions {
 
 /// The format an extension names (".obj", ".ply", ".off"); throws InvalidArgument otherwise.
 inline MeshFormat meshFormatFromPath(const std::string& path) {
-  const std::string ext = detail_text::extension(path);
+  const std::string ext = detail::extension(path);
   if (ext == ".obj") return MeshFormat::OBJ;
   if (ext == ".ply") return MeshFormat::PLY;
   if (ext == ".off") return MeshFormat::OFF;
@@ -39,7 +38,7 @@ inline MeshFormat meshFormatFromPath(const std::string& path) {
 
 /// True when the path's extension is a mesh format readMesh understands.
 inline bool isMeshPath(const std::string& path) {
-  const std::string ext = detail_text::extension(path);
+  const std::string ext = detail::extension(path);
   return ext == ".obj" || ext == ".ply" || ext == ".off";
 }
 
@@ -104,5 +103,4 @@ void writeMesh(const std::string& path, const TriangleMesh<Scalar>& mesh, const 
   }
 }
 
-}  // namespace io
 }  // namespace morphage

@@ -16,12 +16,11 @@
 #include <type_traits>
 #include <vector>
 
-#include "morphage/core/detail/large_buffer.hpp"
+#include "morphage/core/large_buffer.hpp"
 #include "morphage/core/error.hpp"
-#include "morphage/io/atomic_file.hpp"
+#include "morphage/core/atomic_file.hpp"
 
 namespace morphage {
-namespace io {
 
 /// Element types .npy files may hold here (Bool is numpy's '|b1', read only: masks).
 enum class NpyType { Float32, Float64, Int32, Int64, UInt8, Bool };
@@ -112,7 +111,7 @@ struct NpyArray {
   }
 };
 
-namespace detail_npy {
+namespace detail {
 inline std::size_t skipSpace(const std::string& h, std::size_t p) {
   while (p < h.size() && (h[p] == ' ' || h[p] == '\t' || h[p] == '\n')) ++p;
   return p;
@@ -129,7 +128,7 @@ inline std::size_t findValue(const std::string& h, const std::string& key) {
   }
   return std::string::npos;
 }
-}  // namespace detail_npy
+}  // namespace detail
 
 /// What a .npy header says: element type, shape, storage order, and where the data starts.
 struct NpyHeader {
@@ -168,7 +167,7 @@ inline NpyHeader parseNpyHeader(const char* data, std::size_t size, std::size_t 
 
   NpyHeader a;
   // descr
-  std::size_t p = detail_npy::findValue(h, "descr");
+  std::size_t p = detail::findValue(h, "descr");
   if (p == std::string::npos || p >= h.size() || (h[p] != '\'' && h[p] != '"'))
     throw fail(hoff, "header has no 'descr' string");
   const std::size_t e = h.find(h[p], p + 1);
@@ -190,20 +189,20 @@ inline NpyHeader parseNpyHeader(const char* data, std::size_t size, std::size_t 
                                           "' (expected float32, float64, int32, int64, uint8 or bool)");
   if (npyTypeSize(a.type) == 1) a.bigEndian = false;
   // fortran_order
-  p = detail_npy::findValue(h, "fortran_order");
+  p = detail::findValue(h, "fortran_order");
   if (p == std::string::npos) throw fail(hoff, "header has no 'fortran_order'");
   if (h.compare(p, 4, "True") == 0) a.fortranOrder = true;
   else if (h.compare(p, 5, "False") == 0) a.fortranOrder = false;
   else throw fail(hoff + std::int64_t(p), "'fortran_order' is neither True nor False");
   // shape
-  p = detail_npy::findValue(h, "shape");
+  p = detail::findValue(h, "shape");
   if (p == std::string::npos || p >= h.size() || h[p] != '(') throw fail(hoff, "header has no 'shape' tuple");
   const std::size_t close = h.find(')', p);
   if (close == std::string::npos) throw fail(hoff + std::int64_t(p), "unterminated 'shape' tuple");
   std::size_t q = p + 1;
   std::size_t total = 1;
   while (true) {
-    q = detail_npy::skipSpace(h, q);
+    q = detail::skipSpace(h, q);
     if (q >= close) break;
     if (h[q] < '0' || h[q] > '9') throw fail(hoff + std::int64_t(q), "bad character in 'shape'");
     std::size_t v = 0;
@@ -216,7 +215,7 @@ inline NpyHeader parseNpyHeader(const char* data, std::size_t size, std::size_t 
     total *= v;
     a.shape.push_back(v);
     if (a.shape.size() > 32) throw fail(hoff + std::int64_t(q), "more than 32 dimensions");
-    q = detail_npy::skipSpace(h, q);
+    q = detail::skipSpace(h, q);
     if (q < close && h[q] == ',') ++q;
     else if (q < close) throw fail(hoff + std::int64_t(q), "expected ',' in 'shape'");
   }
@@ -234,12 +233,12 @@ inline NpyHeader parseNpyHeader(const char* data, std::size_t size, std::size_t 
   return a;
 }
 
-namespace detail_npy {
+namespace detail {
 inline void swapBytes(unsigned char* p, std::size_t count, std::size_t isz) {
   for (std::size_t i = 0; i < count; ++i)
     for (std::size_t b = 0; b < isz / 2; ++b) std::swap(p[i * isz + b], p[i * isz + isz - 1 - b]);
 }
-}  // namespace detail_npy
+}  // namespace detail
 
 /// Parses .npy bytes; `name` is used in error messages. Throws ParseError with a byte offset.
 inline NpyArray parseNpy(const std::string& data, const std::string& name = "<npy>") {
@@ -249,14 +248,14 @@ inline NpyArray parseNpy(const std::string& data, const std::string& name = "<np
   a.shape = h.shape;
   a.fortranOrder = h.fortranOrder;
   a.bytes.assign(data.begin() + std::ptrdiff_t(h.dataOffset), data.end());
-  if (h.bigEndian) detail_npy::swapBytes(a.bytes.data(), h.numElements, npyTypeSize(h.type));
+  if (h.bigEndian) detail::swapBytes(a.bytes.data(), h.numElements, npyTypeSize(h.type));
   return a;
 }
 
 /// Reads a .npy file. Throws IOError or ParseError.
 inline NpyArray readNpy(const std::string& path) { return parseNpy(readFileBytes(path), path); }
 
-namespace detail_npy {
+namespace detail {
 template <class T, class = void>
 struct HasNpyType : std::false_type {};
 template <class T>
@@ -307,8 +306,8 @@ template <class T>
 void readElements(NpyFile& f, T* dest, std::size_t count, const std::string& path) {
   if (count == 0) return;
   const std::size_t bytes = count * sizeof(T);
-  ::morphage::detail::adviseHugePages(dest, bytes);
-  if (bytes >= (std::size_t(8) << 20)) ::morphage::detail::prefaultPages(dest, bytes);
+  ::morphage::adviseHugePages(dest, bytes);
+  if (bytes >= (std::size_t(8) << 20)) ::morphage::prefaultPages(dest, bytes);
   if (!f.in.read(reinterpret_cast<char*>(dest), std::streamsize(bytes))) throw IOError(path, "read failed");
 }
 
@@ -327,7 +326,7 @@ inline std::pair<std::size_t, std::size_t> matrixShape(const NpyHeader& h, const
   }
   return {h.shape[0], h.shape.size() == 2 ? h.shape[1] : 1};
 }
-}  // namespace detail_npy
+}  // namespace detail
 
 /// Reads a 1-D (n) or 2-D (r x c) array as a row-major matrix of T (1-D gives n x 1), converting
 /// the element type. Non-finite floating values are rejected with their index. Files that hold
@@ -335,15 +334,15 @@ inline std::pair<std::size_t, std::size_t> matrixShape(const NpyHeader& h, const
 template <class T>
 Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> readNpyMatrix(const std::string& path) {
   using RowMatrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  detail_npy::NpyFile f = detail_npy::openNpy(path);
-  const auto [rows, cols] = detail_npy::matrixShape(f.header, path);
+  detail::NpyFile f = detail::openNpy(path);
+  const auto [rows, cols] = detail::matrixShape(f.header, path);
   RowMatrix M(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
-  if (detail_npy::storesExactly<T>(f.header)) {
+  if (detail::storesExactly<T>(f.header)) {
     if (!f.header.fortranOrder || rows <= 1 || cols <= 1) {
-      detail_npy::readElements(f, M.data(), f.header.numElements, path);
+      detail::readElements(f, M.data(), f.header.numElements, path);
     } else {
       Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> C(M.rows(), M.cols());
-      detail_npy::readElements(f, C.data(), f.header.numElements, path);
+      detail::readElements(f, C.data(), f.header.numElements, path);
       M = C;
     }
   } else {
@@ -351,7 +350,7 @@ Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> readNpyMatrix(
     const std::vector<T> v = readNpy(path).toVector<T>();
     if (!v.empty()) std::memcpy(M.data(), v.data(), v.size() * sizeof(T));
   }
-  if (std::is_floating_point<T>::value) ::morphage::detail::requireFinite(M, path);
+  if (std::is_floating_point<T>::value) morphage::requireFinite(M, path);
   return M;
 }
 
@@ -362,12 +361,12 @@ Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> readNpyMatrix(
 template <class T>
 Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> readNpyTransposed(const std::string& path) {
   {
-    detail_npy::NpyFile f = detail_npy::openNpy(path);
-    const auto [rows, cols] = detail_npy::matrixShape(f.header, path);
-    if (detail_npy::storesExactly<T>(f.header) && (!f.header.fortranOrder || rows <= 1 || cols <= 1)) {
+    detail::NpyFile f = detail::openNpy(path);
+    const auto [rows, cols] = detail::matrixShape(f.header, path);
+    if (detail::storesExactly<T>(f.header) && (!f.header.fortranOrder || rows <= 1 || cols <= 1)) {
       Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> M(static_cast<Eigen::Index>(cols), static_cast<Eigen::Index>(rows));
-      detail_npy::readElements(f, M.data(), f.header.numElements, path);
-      if (std::is_floating_point<T>::value) ::morphage::detail::requireFinite(M, path);
+      detail::readElements(f, M.data(), f.header.numElements, path);
+      if (std::is_floating_point<T>::value) morphage::requireFinite(M, path);
       return M;
     }
   }
@@ -384,14 +383,14 @@ Eigen::Matrix<T, Eigen::Dynamic, 1> readNpyVector(const std::string& path) {
   const std::vector<T> v = a.toVector<T>();
   Eigen::Matrix<T, Eigen::Dynamic, 1> out(Eigen::Index(v.size()));
   for (std::size_t i = 0; i < v.size(); ++i) out[Eigen::Index(i)] = v[i];
-  if (std::is_floating_point<T>::value) ::morphage::detail::requireFinite(out, path);
+  if (std::is_floating_point<T>::value) morphage::requireFinite(out, path);
   return out;
 }
 
 /// The version 1.0 header (magic, length, dict padded to 64 bytes) for T elements of `shape`.
 template <class T>
 std::string npyHeaderBytes(const std::vector<std::size_t>& shape, bool fortranOrder = false) {
-  static_assert(detail_npy::HasNpyType<T>::value, "morphage: writeNpy supports float, double, int32, int64, uint8");
+  static_assert(detail::HasNpyType<T>::value, "morphage: writeNpy supports float, double, int32, int64, uint8");
   const char* descr = "";
   switch (npy_type_of<T>::value) {
     case NpyType::Float32: descr = "<f4"; break;
@@ -472,5 +471,4 @@ void writeNpy(const std::string& path, const Eigen::DenseBase<Derived>& m, bool 
   });
 }
 
-}  // namespace io
 }  // namespace morphage

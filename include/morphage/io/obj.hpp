@@ -31,11 +31,10 @@
 
 #include "morphage/core/error.hpp"
 #include "morphage/geometry/triangle_mesh.hpp"
-#include "morphage/io/atomic_file.hpp"
+#include "morphage/core/atomic_file.hpp"
 #include "morphage/io/detail/text_scan.hpp"
 
 namespace morphage {
-namespace io {
 
 /// Options of the OBJ reader.
 struct ObjReadOptions {
@@ -54,9 +53,9 @@ struct ObjWriteOptions {
   bool writeColors = true;   ///< `v x y z r g b` when the mesh has colors
 };
 
-namespace detail_obj {
+namespace detail {
 
-using detail_text::isSpace;
+using detail::isSpace;
 
 inline const char* skipSpaces(const char* p, const char* e) {
   while (p < e && isSpace(*p)) ++p;
@@ -150,8 +149,8 @@ struct ObjParser {
       if (q >= le || *q == '#') break;
       if (n == maxCount) throw fail(std::string("too many values in '") + what + "' record (at most " + std::to_string(maxCount) + ")");
       const char* s = q;
-      if (!detail_text::parseDouble(q, le, out[n]) || (q < le && !isSpace(*q) && *q != '#'))
-        throw fail(std::string("bad number '") + detail_text::excerpt(s, le) + "' in '" + what + "' record");
+      if (!detail::parseDouble(q, le, out[n]) || (q < le && !isSpace(*q) && *q != '#'))
+        throw fail(std::string("bad number '") + detail::excerpt(s, le) + "' in '" + what + "' record");
       if (!std::isfinite(out[n])) throw fail(std::string("non-finite value in '") + what + "' record");
       if (std::abs(out[n]) > double(std::numeric_limits<Scalar>::max()))
         throw fail(std::string("value in '") + what + "' record out of range for the mesh's scalar type");
@@ -184,22 +183,22 @@ struct ObjParser {
       if (q >= le || *q == '#') break;
       std::int64_t iv = 0, it = 0, in = 0;
       const char* s = q;
-      if (!detail_text::parseInt(q, le, iv)) throw fail("bad face corner '" + detail_text::excerpt(s, le) + "'");
+      if (!detail::parseInt(q, le, iv)) throw fail("bad face corner '" + detail::excerpt(s, le) + "'");
       pv.push_back(resolve(iv, nv, "vertex"));
       std::int32_t t = -1, n = -1;
       if (q < le && *q == '/') {
         ++q;
         if (q < le && *q != '/' && !isSpace(*q)) {
-          if (!detail_text::parseInt(q, le, it)) throw fail("bad texture index in face corner '" + detail_text::excerpt(s, le) + "'");
+          if (!detail::parseInt(q, le, it)) throw fail("bad texture index in face corner '" + detail::excerpt(s, le) + "'");
           t = resolve(it, nt, "texture coordinate");
         }
         if (q < le && *q == '/') {
           ++q;
-          if (!detail_text::parseInt(q, le, in)) throw fail("bad normal index in face corner '" + detail_text::excerpt(s, le) + "'");
+          if (!detail::parseInt(q, le, in)) throw fail("bad normal index in face corner '" + detail::excerpt(s, le) + "'");
           n = resolve(in, nn, "normal");
         }
       }
-      if (q < le && !isSpace(*q) && *q != '#') throw fail("bad face corner '" + detail_text::excerpt(s, le) + "'");
+      if (q < le && !isSpace(*q) && *q != '#') throw fail("bad face corner '" + detail::excerpt(s, le) + "'");
       pt.push_back(t);
       pn.push_back(n);
       t_any |= t >= 0;
@@ -285,7 +284,7 @@ struct ObjParser {
         return;
       }
       if (c1 == 'p' && (q + 2 >= le || isSpace(q[2]))) return;  // free-form parameter vertex
-      throw fail("unknown record '" + detail_text::excerpt(q, le, 12) + "'");
+      throw fail("unknown record '" + detail::excerpt(q, le, 12) + "'");
     }
     if (*q == 'f' && (q + 1 >= le || isSpace(q[1]))) {
       face(q + 1, le);
@@ -308,7 +307,7 @@ struct ObjParser {
                                           "d_interp", "usemap", "maplib", "vp"};
     for (const char* kw : ignored)
       if (keyword(q, le, kw)) return;
-    throw fail("unknown record '" + detail_text::excerpt(q, le, 12) + "'");
+    throw fail("unknown record '" + detail::excerpt(q, le, 12) + "'");
   }
 
   /// Parses complete lines in [p, end): the caller never splits a line (or a continued record).
@@ -507,7 +506,7 @@ inline std::string textureFromMtl(std::string_view text, const std::string& mate
 inline std::string findTexture(const std::vector<std::string>& mtllibs, const std::string& material,
                                const std::string& baseDir) {
   for (const std::string& lib : mtllibs) {
-    const std::string path = detail_text::isAbsolute(lib) ? lib : baseDir + lib;
+    const std::string path = detail::isAbsolute(lib) ? lib : baseDir + lib;
     std::string mtl;
     try {
       mtl = readFileBytes(path);
@@ -515,26 +514,26 @@ inline std::string findTexture(const std::vector<std::string>& mtllibs, const st
       continue;  // a missing material library only loses the texture name
     }
     const std::string tex = textureFromMtl(mtl, material);
-    if (!tex.empty()) return detail_text::isAbsolute(tex) ? tex : detail_text::directoryOf(path) + tex;
+    if (!tex.empty()) return detail::isAbsolute(tex) ? tex : detail::directoryOf(path) + tex;
   }
   return std::string();
 }
 
-}  // namespace detail_obj
+}  // namespace detail
 
 /// Parses OBJ text held in memory. `name` is used in error messages. Throws ParseError
 /// (with the line) on malformed records, out-of-range indices or non-finite numbers.
 template <class Scalar = double>
 TriangleMesh<Scalar> parseOBJ(std::string_view text, const std::string& name = "<obj>", const ObjReadOptions& options = {}) {
-  detail_obj::ObjCounts counts;
+  detail::ObjCounts counts;
   counts.count(text.data(), text.data() + text.size());
-  detail_obj::ObjParser<Scalar> P;
+  detail::ObjParser<Scalar> P;
   P.name = name;
   P.reserve(counts);
   P.feed(text.data(), text.data() + text.size());
   TriangleMesh<Scalar> m = P.finish();
   if (options.readMaterials && !options.baseDir.empty())
-    m.textureFile = detail_obj::findTexture(P.mtllibs, P.firstMaterial, options.baseDir);
+    m.textureFile = detail::findTexture(P.mtllibs, P.firstMaterial, options.baseDir);
   return m;
 }
 
@@ -543,16 +542,16 @@ TriangleMesh<Scalar> parseOBJ(std::string_view text, const std::string& name = "
 /// pass counts records so storage is allocated once). Throws IOError or ParseError.
 template <class Scalar = double>
 TriangleMesh<Scalar> readOBJ(const std::string& path, ObjReadOptions options = {}) {
-  if (options.baseDir.empty()) options.baseDir = detail_text::directoryOf(path);
+  if (options.baseDir.empty()) options.baseDir = detail::directoryOf(path);
   if (options.baseDir.empty()) options.baseDir = "./";
-  detail_obj::ObjCounts counts;
-  detail_obj::forEachChunk(path, [&](const char* b, const char* e) { counts.count(b, e); });
-  detail_obj::ObjParser<Scalar> P;
+  detail::ObjCounts counts;
+  detail::forEachChunk(path, [&](const char* b, const char* e) { counts.count(b, e); });
+  detail::ObjParser<Scalar> P;
   P.name = path;
   P.reserve(counts);
-  detail_obj::forEachChunk(path, [&](const char* b, const char* e) { P.feed(b, e); });
+  detail::forEachChunk(path, [&](const char* b, const char* e) { P.feed(b, e); });
   TriangleMesh<Scalar> m = P.finish();
-  if (options.readMaterials) m.textureFile = detail_obj::findTexture(P.mtllibs, P.firstMaterial, options.baseDir);
+  if (options.readMaterials) m.textureFile = detail::findTexture(P.mtllibs, P.firstMaterial, options.baseDir);
   return m;
 }
 
@@ -571,23 +570,23 @@ std::string encodeOBJ(const TriangleMesh<Scalar>& m, const ObjWriteOptions& opti
   if (!mtlName.empty()) s += "mtllib " + mtlName + "\nusemtl material0\n";
   for (Eigen::Index i = 0; i < m.vertices.rows(); ++i) {
     s += "v";
-    for (int k = 0; k < 3; ++k) { s += ' '; detail_text::appendNumber(s, m.vertices(i, k)); }
+    for (int k = 0; k < 3; ++k) { s += ' '; appendShortest(s, m.vertices(i, k)); }
     if (col)
-      for (int k = 0; k < 3; ++k) { s += ' '; detail_text::appendNumber(s, m.colors(i, k)); }
+      for (int k = 0; k < 3; ++k) { s += ' '; appendShortest(s, m.colors(i, k)); }
     s += '\n';
   }
   if (uv)
     for (Eigen::Index i = 0; i < m.uvs.rows(); ++i) {
       s += "vt ";
-      detail_text::appendNumber(s, m.uvs(i, 0));
+      appendShortest(s, m.uvs(i, 0));
       s += ' ';
-      detail_text::appendNumber(s, m.uvs(i, 1));
+      appendShortest(s, m.uvs(i, 1));
       s += '\n';
     }
   if (nrm)
     for (Eigen::Index i = 0; i < m.normals.rows(); ++i) {
       s += "vn";
-      for (int k = 0; k < 3; ++k) { s += ' '; detail_text::appendNumber(s, m.normals(i, k)); }
+      for (int k = 0; k < 3; ++k) { s += ' '; appendShortest(s, m.normals(i, k)); }
       s += '\n';
     }
   for (Eigen::Index f = 0; f < m.faces.rows(); ++f) {
@@ -595,11 +594,11 @@ std::string encodeOBJ(const TriangleMesh<Scalar>& m, const ObjWriteOptions& opti
     for (int k = 0; k < 3; ++k) {
       const std::int64_t vi = std::int64_t(m.faces(f, k)) + 1;
       s += ' ';
-      detail_text::appendInt(s, vi);
+      appendInteger(s, vi);
       if (uv || nrm) {
         s += '/';
-        if (uv) detail_text::appendInt(s, perCornerUV ? std::int64_t(m.uvFaces(f, k)) + 1 : vi);
-        if (nrm) { s += '/'; detail_text::appendInt(s, vi); }
+        if (uv) appendInteger(s, perCornerUV ? std::int64_t(m.uvFaces(f, k)) + 1 : vi);
+        if (nrm) { s += '/'; appendInteger(s, vi); }
       }
     }
     s += '\n';
@@ -613,14 +612,14 @@ template <class Scalar>
 void writeOBJ(const std::string& path, const TriangleMesh<Scalar>& m, const ObjWriteOptions& options = {}) {
   std::string mtlName;
   if (!m.textureFile.empty()) {
-    const std::string dir = detail_text::directoryOf(path);
+    const std::string dir = detail::directoryOf(path);
     std::string base = path.substr(dir.size());
     const std::size_t dot = base.find_last_of('.');
     mtlName = (dot == std::string::npos ? base : base.substr(0, dot)) + ".mtl";
     // The texture path as seen from the OBJ's folder: relative to it when inside it.
     std::string tex = m.textureFile;
     if (!dir.empty() && tex.compare(0, dir.size(), dir) == 0) tex = tex.substr(dir.size());
-    else if (!dir.empty() && !detail_text::isAbsolute(tex)) {
+    else if (!dir.empty() && !detail::isAbsolute(tex)) {
       // relative to the current directory, but the OBJ lives elsewhere: make it absolute
       std::error_code ec;
       const auto absolute = std::filesystem::absolute(tex, ec);
@@ -633,5 +632,4 @@ void writeOBJ(const std::string& path, const TriangleMesh<Scalar>& m, const ObjW
   writeAtomically(path, [&](std::ostream& o) { o.write(text.data(), std::streamsize(text.size())); });
 }
 
-}  // namespace io
 }  // namespace morphage

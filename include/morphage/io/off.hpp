@@ -20,13 +20,12 @@
 
 #include "morphage/core/error.hpp"
 #include "morphage/geometry/triangle_mesh.hpp"
-#include "morphage/io/atomic_file.hpp"
+#include "morphage/core/atomic_file.hpp"
 #include "morphage/io/detail/text_scan.hpp"
 
 namespace morphage {
-namespace io {
 
-namespace detail_off {
+namespace detail {
 
 /// Line-by-line cursor that strips `#` comments and skips blank lines.
 struct Lines {
@@ -45,20 +44,20 @@ struct Lines {
       p = le < end ? le + 1 : end;
       const void* hash = std::memchr(b, '#', std::size_t(e - b));
       if (hash) e = static_cast<const char*>(hash);
-      while (b < e && detail_text::isSpace(*b)) ++b;
-      while (e > b && detail_text::isSpace(e[-1])) --e;
+      while (b < e && detail::isSpace(*b)) ++b;
+      while (e > b && detail::isSpace(e[-1])) --e;
       if (b < e) return true;
     }
     return false;
   }
 };
 
-}  // namespace detail_off
+}  // namespace detail
 
 /// Parses OFF text held in memory. `name` is used in error messages.
 template <class Scalar = double>
 TriangleMesh<Scalar> parseOFF(std::string_view text, const std::string& name = "<off>") {
-  detail_off::Lines L{text.data(), text.data() + text.size()};
+  detail::Lines L{text.data(), text.data() + text.size()};
   auto fail = [&](const std::string& what) { return ParseError::atLine(name, L.line, what); };
   if (!L.next()) throw ParseError::atLine(name, 1, "empty file, expected an OFF header");
   // Header keyword: [ST][C][N]OFF, possibly followed by the counts on the same line.
@@ -68,10 +67,10 @@ TriangleMesh<Scalar> parseOFF(std::string_view text, const std::string& name = "
   if (q < L.e && *q == 'C') { c = true; ++q; }
   if (q < L.e && *q == 'N') { n = true; ++q; }
   if (q < L.e && (*q == '4' || *q == 'n')) throw fail("4D / nD OFF files are not supported");
-  if (L.e - q < 3 || std::memcmp(q, "OFF", 3) != 0 || (L.e - q > 3 && !detail_text::isSpace(q[3])))
-    throw fail("not an OFF file (header '" + detail_text::excerpt(L.b, L.e) + "', expected [ST][C][N]OFF)");
+  if (L.e - q < 3 || std::memcmp(q, "OFF", 3) != 0 || (L.e - q > 3 && !detail::isSpace(q[3])))
+    throw fail("not an OFF file (header '" + detail::excerpt(L.b, L.e) + "', expected [ST][C][N]OFF)");
   q += 3;
-  while (q < L.e && detail_text::isSpace(*q)) ++q;
+  while (q < L.e && detail::isSpace(*q)) ++q;
   if (q >= L.e) {
     if (!L.next()) throw fail("file ends before the vertex and face counts");
     q = L.b;
@@ -80,10 +79,10 @@ TriangleMesh<Scalar> parseOFF(std::string_view text, const std::string& name = "
   int nc = 0;
   while (q < L.e && nc < 3) {
     const char* s = q;
-    if (!detail_text::parseInt(q, L.e, counts[nc]) || (q < L.e && !detail_text::isSpace(*q)))
-      throw fail("bad count '" + detail_text::excerpt(s, L.e) + "'");
+    if (!detail::parseInt(q, L.e, counts[nc]) || (q < L.e && !detail::isSpace(*q)))
+      throw fail("bad count '" + detail::excerpt(s, L.e) + "'");
     ++nc;
-    while (q < L.e && detail_text::isSpace(*q)) ++q;
+    while (q < L.e && detail::isSpace(*q)) ++q;
   }
   if (nc < 2) throw fail("expected vertex, face (and edge) counts");
   if (q < L.e) throw fail("extra values after the counts");
@@ -109,13 +108,13 @@ TriangleMesh<Scalar> parseOFF(std::string_view text, const std::string& name = "
     while (r < L.e) {
       if (k == 16) throw fail(std::string("too many values on a ") + what + " line");
       const char* s = r;
-      if (!detail_text::parseDouble(r, L.e, vals[k]) || (r < L.e && !detail_text::isSpace(*r)))
-        throw fail("bad number '" + detail_text::excerpt(s, L.e) + "'");
+      if (!detail::parseDouble(r, L.e, vals[k]) || (r < L.e && !detail::isSpace(*r)))
+        throw fail("bad number '" + detail::excerpt(s, L.e) + "'");
       if (!std::isfinite(vals[k])) throw fail(std::string("non-finite value on a ") + what + " line");
       if (std::abs(vals[k]) > double(std::numeric_limits<Scalar>::max()))
         throw fail(std::string("value on a ") + what + " line out of range for the mesh's scalar type");
       ++k;
-      while (r < L.e && detail_text::isSpace(*r)) ++r;
+      while (r < L.e && detail::isSpace(*r)) ++r;
     }
     return k;
   };
@@ -155,19 +154,19 @@ TriangleMesh<Scalar> parseOFF(std::string_view text, const std::string& name = "
     if (!L.next()) throw fail("file ends after " + std::to_string(f) + " of " + std::to_string(nf) + " faces");
     const char* r = L.b;
     std::int64_t cnt = 0;
-    if (!detail_text::parseInt(r, L.e, cnt) || (r < L.e && !detail_text::isSpace(*r)))
-      throw fail("bad face vertex count '" + detail_text::excerpt(L.b, L.e) + "'");
+    if (!detail::parseInt(r, L.e, cnt) || (r < L.e && !detail::isSpace(*r)))
+      throw fail("bad face vertex count '" + detail::excerpt(L.b, L.e) + "'");
     if (cnt < 3) throw fail("face with " + std::to_string(cnt) + " vertices, expected at least 3");
     if (cnt > (L.e - r) / 2 + 1) throw fail("face claims " + std::to_string(cnt) + " vertices, the line is too short");
     const std::size_t first = tris.size();
     std::int32_t i0 = 0, prev = 0;
     for (std::int64_t k = 0; k < cnt; ++k) {
-      while (r < L.e && detail_text::isSpace(*r)) ++r;
+      while (r < L.e && detail::isSpace(*r)) ++r;
       std::int64_t idx = 0;
       const char* s = r;
-      if (!detail_text::parseInt(r, L.e, idx) || (r < L.e && !detail_text::isSpace(*r)))
+      if (!detail::parseInt(r, L.e, idx) || (r < L.e && !detail::isSpace(*r)))
         throw fail(r >= L.e && s >= L.e ? "face line has fewer indices than its count"
-                                        : "bad vertex index '" + detail_text::excerpt(s, L.e) + "'");
+                                        : "bad vertex index '" + detail::excerpt(s, L.e) + "'");
       if (idx < 0 || idx >= nv)
         throw fail("face references vertex " + std::to_string(idx) + " of " + std::to_string(nv));
       const std::int32_t v = std::int32_t(idx);
@@ -206,23 +205,23 @@ std::string encodeOFF(const TriangleMesh<Scalar>& m) {
   if (c) s += "C";
   if (n) s += "N";
   s += "OFF\n# written by morphage\n";
-  detail_text::appendInt(s, m.vertices.rows());
+  appendInteger(s, m.vertices.rows());
   s += ' ';
-  detail_text::appendInt(s, m.faces.rows());
+  appendInteger(s, m.faces.rows());
   s += " 0\n";
   for (Eigen::Index i = 0; i < m.vertices.rows(); ++i) {
-    for (int k = 0; k < 3; ++k) { if (k) s += ' '; detail_text::appendNumber(s, m.vertices(i, k)); }
-    if (n) for (int k = 0; k < 3; ++k) { s += ' '; detail_text::appendNumber(s, m.normals(i, k)); }
+    for (int k = 0; k < 3; ++k) { if (k) s += ' '; appendShortest(s, m.vertices(i, k)); }
+    if (n) for (int k = 0; k < 3; ++k) { s += ' '; appendShortest(s, m.normals(i, k)); }
     if (c) {
-      for (int k = 0; k < 3; ++k) { s += ' '; detail_text::appendNumber(s, std::min(Scalar(1), std::max(Scalar(0), m.colors(i, k)))); }
+      for (int k = 0; k < 3; ++k) { s += ' '; appendShortest(s, std::min(Scalar(1), std::max(Scalar(0), m.colors(i, k)))); }
       s += " 1";
     }
-    if (st) for (int k = 0; k < 2; ++k) { s += ' '; detail_text::appendNumber(s, m.uvs(i, k)); }
+    if (st) for (int k = 0; k < 2; ++k) { s += ' '; appendShortest(s, m.uvs(i, k)); }
     s += '\n';
   }
   for (Eigen::Index f = 0; f < m.faces.rows(); ++f) {
     s += '3';
-    for (int k = 0; k < 3; ++k) { s += ' '; detail_text::appendInt(s, m.faces(f, k)); }
+    for (int k = 0; k < 3; ++k) { s += ' '; appendInteger(s, m.faces(f, k)); }
     s += '\n';
   }
   return s;
@@ -235,5 +234,4 @@ void writeOFF(const std::string& path, const TriangleMesh<Scalar>& m) {
   writeAtomically(path, [&](std::ostream& o) { o.write(text.data(), std::streamsize(text.size())); });
 }
 
-}  // namespace io
 }  // namespace morphage

@@ -23,11 +23,10 @@
 
 #include "morphage/core/error.hpp"
 #include "morphage/geometry/triangle_mesh.hpp"
-#include "morphage/io/atomic_file.hpp"
+#include "morphage/core/atomic_file.hpp"
 #include "morphage/io/detail/text_scan.hpp"
 
 namespace morphage {
-namespace io {
 
 /// PLY body encodings.
 enum class PlyFormat { Ascii, BinaryLittleEndian, BinaryBigEndian };
@@ -40,7 +39,7 @@ struct PlyWriteOptions {
   bool writeColors = true;   ///< red green blue as uchar
 };
 
-namespace detail_ply {
+namespace detail {
 
 enum class Type { Int8, UInt8, Int16, UInt16, Int32, UInt32, Float32, Float64, Invalid };
 
@@ -86,9 +85,9 @@ struct Element {
 inline std::vector<std::string> splitWords(const char* b, const char* e) {
   std::vector<std::string> w;
   while (b < e) {
-    while (b < e && detail_text::isSpace(*b)) ++b;
+    while (b < e && detail::isSpace(*b)) ++b;
     const char* s = b;
-    while (b < e && !detail_text::isSpace(*b)) ++b;
+    while (b < e && !detail::isSpace(*b)) ++b;
     if (b > s) w.emplace_back(s, b);
   }
   return w;
@@ -159,7 +158,7 @@ public:
   /// Ascii bodies: elements are one per line; moves to the start of the next line.
   void endElement() {
     if (fmt_ != PlyFormat::Ascii) return;
-    while (p_ < e_ && detail_text::isSpace(*p_)) ++p_;
+    while (p_ < e_ && detail::isSpace(*p_)) ++p_;
     if (p_ < e_ && *p_ != '\n') throw fail("extra values at the end of an element line");
     if (p_ < e_) { ++p_; ++line_; }
   }
@@ -167,7 +166,7 @@ public:
     if (fmt_ != PlyFormat::Ascii) return;
     while (p_ < e_) {
       const char* q = p_;
-      while (q < e_ && detail_text::isSpace(*q)) ++q;
+      while (q < e_ && detail::isSpace(*q)) ++q;
       if (q < e_ && *q == '\n') { p_ = q + 1; ++line_; }
       else break;
     }
@@ -181,14 +180,14 @@ private:
     return c == 0;
   }
   double asciiValue(Type t) {
-    while (p_ < e_ && detail_text::isSpace(*p_)) ++p_;
+    while (p_ < e_ && detail::isSpace(*p_)) ++p_;
     if (p_ >= e_ || *p_ == '\n') throw fail("element line ends early (another value expected)");
     const char* s = p_;
     double v = 0;
-    if (!detail_text::parseDouble(p_, e_, v) || (p_ < e_ && !detail_text::isSpace(*p_) && *p_ != '\n'))
-      throw fail("bad number '" + detail_text::excerpt(s, e_) + "'");
+    if (!detail::parseDouble(p_, e_, v) || (p_ < e_ && !detail::isSpace(*p_) && *p_ != '\n'))
+      throw fail("bad number '" + detail::excerpt(s, e_) + "'");
     if (!std::isfinite(v)) throw fail("non-finite value");
-    if (isIntegral(t) && v != std::floor(v)) throw fail("integer property holds '" + detail_text::excerpt(s, e_) + "'");
+    if (isIntegral(t) && v != std::floor(v)) throw fail("integer property holds '" + detail::excerpt(s, e_) + "'");
     return v;
   }
   const char* p_;
@@ -200,12 +199,12 @@ private:
   const std::string& name_;
 };
 
-}  // namespace detail_ply
+}  // namespace detail
 
 /// Parses PLY data held in memory. `name` is used in error messages.
 template <class Scalar = double>
 TriangleMesh<Scalar> parsePLY(std::string_view data, const std::string& name = "<ply>") {
-  using namespace detail_ply;
+  using namespace detail;
   // ---- header
   std::size_t pos = 0;
   std::int64_t line = 0;
@@ -248,7 +247,7 @@ TriangleMesh<Scalar> parsePLY(std::string_view data, const std::string& name = "
       el.line = line;
       const char* s = w[2].data();
       std::int64_t c = 0;
-      if (!detail_text::parseInt(s, w[2].data() + w[2].size(), c) || s != w[2].data() + w[2].size() || c < 0)
+      if (!detail::parseInt(s, w[2].data() + w[2].size(), c) || s != w[2].data() + w[2].size() || c < 0)
         throw fail("bad element count '" + w[2] + "'");
       if (c > std::numeric_limits<std::int32_t>::max()) throw fail("element count " + w[2] + " exceeds 2^31-1");
       el.count = std::uint64_t(c);
@@ -278,7 +277,7 @@ TriangleMesh<Scalar> parsePLY(std::string_view data, const std::string& name = "
       if (el.name == "face" && pr.isList && pr.name == "texcoord") pr.role = Role::FaceTexcoord;
       el.props.push_back(pr);
     } else {
-      throw fail("unknown header line '" + detail_text::excerpt(l.data(), l.data() + l.size(), 32) + "'");
+      throw fail("unknown header line '" + detail::excerpt(l.data(), l.data() + l.size(), 32) + "'");
     }
   }
   if (!haveEnd) throw fail("header has no end_header");
@@ -491,7 +490,7 @@ std::string encodePLY(const TriangleMesh<Scalar>& m, const PlyWriteOptions& opti
   auto putScalar = [&](Scalar v, bool& first) {
     if (ascii) {
       if (!first) s += ' ';
-      detail_text::appendNumber(s, v);
+      appendShortest(s, v);
     } else {
       putBin(&v, sizeof(Scalar));
     }
@@ -500,7 +499,7 @@ std::string encodePLY(const TriangleMesh<Scalar>& m, const PlyWriteOptions& opti
   auto putUChar = [&](unsigned v, bool& first) {
     if (ascii) {
       if (!first) s += ' ';
-      detail_text::appendInt(s, v);
+      appendInteger(s, v);
     } else {
       const unsigned char c = (unsigned char)v;
       s.push_back(char(c));
@@ -510,7 +509,7 @@ std::string encodePLY(const TriangleMesh<Scalar>& m, const PlyWriteOptions& opti
   auto putInt = [&](std::int32_t v, bool& first) {
     if (ascii) {
       if (!first) s += ' ';
-      detail_text::appendInt(s, v);
+      appendInteger(s, v);
     } else {
       putBin(&v, 4);
     }
@@ -549,5 +548,4 @@ void writePLY(const std::string& path, const TriangleMesh<Scalar>& m, const PlyW
   writeAtomically(path, [&](std::ostream& o) { o.write(bytes.data(), std::streamsize(bytes.size())); });
 }
 
-}  // namespace io
 }  // namespace morphage

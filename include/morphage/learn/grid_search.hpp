@@ -21,13 +21,12 @@
 #include "morphage/learn/svr_gradient.hpp"
 
 namespace morphage {
-namespace learn {
 
 /// Fold of each of n samples (values 0..k-1): a seeded Fisher-Yates shuffle, then position mod k,
 /// so fold sizes differ by at most one and the assignment depends only on (n, k, seed).
 inline std::vector<int> kFoldAssignment(std::size_t n, int k, std::uint64_t seed) {
-  ::morphage::detail::require(k >= 2, "kFoldAssignment: need at least 2 folds, got " + std::to_string(k));
-  ::morphage::detail::require(std::size_t(k) <= n, "kFoldAssignment: " + std::to_string(k) + " folds for " +
+  morphage::require(k >= 2, "kFoldAssignment: need at least 2 folds, got " + std::to_string(k));
+  morphage::require(std::size_t(k) <= n, "kFoldAssignment: " + std::to_string(k) + " folds for " +
                                            std::to_string(n) + " samples");
   std::vector<std::size_t> perm(n);
   for (std::size_t i = 0; i < n; ++i) perm[i] = i;
@@ -62,7 +61,7 @@ template <class DX, class DY>
 CrossValidationResult crossValidateNuSVR(const Eigen::MatrixBase<DX>& X, const Eigen::MatrixBase<DY>& y,
                                          const NuSVRParams& params, const std::vector<int>& fold) {
   const Eigen::Index n = X.rows();
-  ::morphage::detail::require(y.size() == n && Eigen::Index(fold.size()) == n,
+  morphage::require(y.size() == n && Eigen::Index(fold.size()) == n,
                   "crossValidateNuSVR: X, y and fold must have the same number of samples");
   int k = 0;
   for (int f : fold) k = std::max(k, f + 1);
@@ -97,13 +96,13 @@ CrossValidationResult crossValidateNuSVR(const Eigen::MatrixBase<DX>& X, const E
 
 /// Values start, start+step, ... up to and including stop (grid.py's range), e.g. log2 exponents.
 inline std::vector<double> rangeInclusive(double start, double stop, double step) {
-  ::morphage::detail::require(step != 0 && std::isfinite(step), "range: step must be nonzero");
-  ::morphage::detail::require((stop - start) / step >= -1e-12, "range: step " + std::to_string(step) +
+  morphage::require(step != 0 && std::isfinite(step), "range: step must be nonzero");
+  morphage::require((stop - start) / step >= -1e-12, "range: step " + std::to_string(step) +
                                                        " does not lead from " + std::to_string(start) + " to " +
                                                        std::to_string(stop));
   std::vector<double> v;
   const long count = long(std::floor((stop - start) / step + 1e-9)) + 1;
-  ::morphage::detail::require(count <= 100000, "range: more than 100000 values");
+  morphage::require(count <= 100000, "range: more than 100000 values");
   for (long i = 0; i < count; ++i) v.push_back(start + double(i) * step);
   return v;
 }
@@ -128,7 +127,7 @@ GridSearchResult gridSearchNuSVR(const Eigen::MatrixBase<DX>& X, const Eigen::Ma
                                  const std::vector<double>& log2Cs, const std::vector<double>& log2Gammas,
                                  const std::vector<double>& nus, int folds, std::uint64_t seed,
                                  NuSVRParams base = {}, const ProgressCallback& progress = {}) {
-  ::morphage::detail::require(!log2Cs.empty() && !log2Gammas.empty() && !nus.empty(), "gridSearchNuSVR: empty grid");
+  morphage::require(!log2Cs.empty() && !log2Gammas.empty() && !nus.empty(), "gridSearchNuSVR: empty grid");
   const std::vector<int> fold = kFoldAssignment(std::size_t(X.rows()), folds, seed);
   GridSearchResult res;
   for (double nu : nus)
@@ -172,5 +171,4 @@ GridSearchResult gridSearchNuSVR(const Eigen::MatrixBase<DX>& X, const Eigen::Ma
   return res;
 }
 
-}  // namespace learn
 }  // namespace morphage

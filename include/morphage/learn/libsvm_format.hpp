@@ -23,29 +23,17 @@
 #include <vector>
 
 #include "morphage/core/error.hpp"
-#include "morphage/io/atomic_file.hpp"
+#include "morphage/core/number_text.hpp"
+#include "morphage/core/atomic_file.hpp"
 #include "morphage/learn/svr_model.hpp"
 
 namespace morphage {
-namespace learn {
 
-namespace detail_libsvm {
+namespace detail {
 inline std::string fmt17(double v) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
-}
-/// Appends the shortest decimal that reads back as exactly v (std::to_chars), several times
-/// faster than printf's %.17g for the many values of a model file, and just as exact.
-inline void appendExact(std::string& s, double v) {
-  char buf[40];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  s.append(buf, r.ptr);
-}
-inline void appendInt(std::string& s, long v) {
-  char buf[24];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  s.append(buf, r.ptr);
 }
 /// Largest feature index accepted when reading (guards allocations against corrupt files).
 constexpr long kMaxFeatureIndex = 10000000;
@@ -85,26 +73,26 @@ inline bool parseNodes(const std::string& s, std::size_t pos, std::vector<long>&
   }
   return true;
 }
-}  // namespace detail_libsvm
+}  // namespace detail
 
 /// Serialises a model in LIBSVM's model-file format (full precision).
 template <class Scalar>
 std::string formatLibsvmModel(const SVRModel<Scalar>& m) {
   m.validate("formatLibsvmModel");
-  ::morphage::detail::require(m.svmType == "nu_svr" || m.svmType == "epsilon_svr",
+  morphage::require(m.svmType == "nu_svr" || m.svmType == "epsilon_svr",
                   "formatLibsvmModel: svm_type must be nu_svr or epsilon_svr, got " + m.svmType);
-  std::string o = "svm_type " + m.svmType + "\nkernel_type rbf\ngamma " + detail_libsvm::fmt17(double(m.gamma)) +
-                  "\nnr_class 2\ntotal_sv " + std::to_string(m.sv.rows()) + "\nrho " + detail_libsvm::fmt17(double(m.rho)) +
+  std::string o = "svm_type " + m.svmType + "\nkernel_type rbf\ngamma " + detail::fmt17(double(m.gamma)) +
+                  "\nnr_class 2\ntotal_sv " + std::to_string(m.sv.rows()) + "\nrho " + detail::fmt17(double(m.rho)) +
                   "\nSV\n";
   o.reserve(o.size() + std::size_t(m.sv.size()) * 26 + std::size_t(m.sv.rows()) * 26);
   for (Eigen::Index j = 0; j < m.sv.rows(); ++j) {
-    detail_libsvm::appendExact(o, double(m.coef[j]));
+    appendShortest(o, double(m.coef[j]));
     o += ' ';
     for (Eigen::Index c = 0; c < m.sv.cols(); ++c)
       if (m.sv(j, c) != Scalar(0)) {
-        detail_libsvm::appendInt(o, long(c + 1));
+        appendInteger(o, long(c + 1));
         o += ':';
-        detail_libsvm::appendExact(o, double(m.sv(j, c)));
+        appendShortest(o, double(m.sv(j, c)));
         o += ' ';
       }
     o += '\n';
@@ -116,7 +104,7 @@ std::string formatLibsvmModel(const SVRModel<Scalar>& m) {
 template <class Scalar>
 void writeLibsvmModel(const std::string& path, const SVRModel<Scalar>& m) {
   const std::string text = formatLibsvmModel(m);
-  io::writeAtomically(path, [&](std::ostream& o) { o << text; }, false);
+  writeAtomically(path, [&](std::ostream& o) { o << text; }, false);
 }
 
 /// Parses a LIBSVM regression model with an RBF kernel (`nu_svr` or `epsilon_svr`). The model's
@@ -192,7 +180,7 @@ SVRModel<Scalar> parseLibsvmModel(const std::string& text, const std::string& na
     idx.emplace_back();
     val.emplace_back();
     std::string err;
-    if (!detail_libsvm::parseNodes(line, std::size_t(end - line.c_str()), idx.back(), val.back(), err)) throw fail(err);
+    if (!detail::parseNodes(line, std::size_t(end - line.c_str()), idx.back(), val.back(), err)) throw fail(err);
     if (!idx.back().empty()) dim = std::max(dim, idx.back().back());
     coefs.push_back(c);
   }
@@ -211,28 +199,28 @@ SVRModel<Scalar> parseLibsvmModel(const std::string& text, const std::string& na
 /// Reads a LIBSVM regression model file (see parseLibsvmModel).
 template <class Scalar = double>
 SVRModel<Scalar> readLibsvmModel(const std::string& path) {
-  return parseLibsvmModel<Scalar>(io::readFileBytes(path), path);
+  return parseLibsvmModel<Scalar>(readFileBytes(path), path);
 }
 
 /// Writes samples (rows of X, n x d) with targets y (n) as a LIBSVM data file, %.17g, zeros
 /// omitted: the input format of svm-train and svm-predict.
 template <class DX, class DY>
 void writeLibsvmData(const std::string& path, const Eigen::MatrixBase<DX>& X, const Eigen::MatrixBase<DY>& y) {
-  ::morphage::detail::require(X.rows() == y.size(), "writeLibsvmData: " + std::to_string(X.rows()) + " samples but " +
+  morphage::require(X.rows() == y.size(), "writeLibsvmData: " + std::to_string(X.rows()) + " samples but " +
                                             std::to_string(y.size()) + " targets");
-  io::writeAtomically(
+  writeAtomically(
       path,
       [&](std::ostream& o) {
         std::string s;
         for (Eigen::Index i = 0; i < X.rows(); ++i) {
           s.clear();
-          detail_libsvm::appendExact(s, double(y[i]));
+          appendShortest(s, double(y[i]));
           for (Eigen::Index c = 0; c < X.cols(); ++c)
             if (X(i, c) != 0) {
               s += ' ';
-              detail_libsvm::appendInt(s, long(c + 1));
+              appendInteger(s, long(c + 1));
               s += ':';
-              detail_libsvm::appendExact(s, double(X(i, c)));
+              appendShortest(s, double(X(i, c)));
             }
           s += '\n';
           o << s;
@@ -249,7 +237,7 @@ struct LibsvmData {
 
 /// Reads a LIBSVM data file into dense arrays.
 inline LibsvmData readLibsvmData(const std::string& path, Eigen::Index minCols = 0) {
-  std::istringstream in(io::readFileBytes(path));
+  std::istringstream in(readFileBytes(path));
   std::string line;
   long lineNo = 0, dim = 0;
   std::vector<double> ys;
@@ -264,7 +252,7 @@ inline LibsvmData readLibsvmData(const std::string& path, Eigen::Index minCols =
     idx.emplace_back();
     val.emplace_back();
     std::string err;
-    if (!detail_libsvm::parseNodes(line, std::size_t(end - line.c_str()), idx.back(), val.back(), err))
+    if (!detail::parseNodes(line, std::size_t(end - line.c_str()), idx.back(), val.back(), err))
       throw ParseError::atLine(path, lineNo, err);
     if (!idx.back().empty()) dim = std::max(dim, idx.back().back());
     ys.push_back(yv);
@@ -278,5 +266,4 @@ inline LibsvmData readLibsvmData(const std::string& path, Eigen::Index minCols =
   return d;
 }
 
-}  // namespace learn
 }  // namespace morphage

@@ -12,7 +12,6 @@
 #include "morphage/core/error.hpp"
 
 namespace morphage {
-namespace learn {
 
 /// A fitted linear attribute function; its gradient is the constant vector w.
 template <class Scalar = double>
@@ -26,15 +25,15 @@ public:
   /// Fits on samples X (rows, n x d) and targets y (n) with ridge weight lambda >= 0.
   template <class DX, class DY>
   static LinearRegression fit(const Eigen::MatrixBase<DX>& X, const Eigen::MatrixBase<DY>& y, Scalar lambda = Scalar(0)) {
-    ::morphage::detail::require(X.rows() == y.size(), "LinearRegression::fit: X has " + std::to_string(X.rows()) +
+    morphage::require(X.rows() == y.size(), "LinearRegression::fit: X has " + std::to_string(X.rows()) +
                                               " rows but y has " + std::to_string(y.size()) + " values");
-    ::morphage::detail::require(X.rows() >= 2, "LinearRegression::fit: need at least 2 samples");
-    ::morphage::detail::require(lambda >= Scalar(0), "LinearRegression::fit: lambda must be >= 0");
+    morphage::require(X.rows() >= 2, "LinearRegression::fit: need at least 2 samples");
+    morphage::require(lambda >= Scalar(0), "LinearRegression::fit: lambda must be >= 0");
     using M = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
     const M Xs = X.template cast<Scalar>();
     const Vector ys = y.template cast<Scalar>();
-    ::morphage::detail::requireFinite(Xs, "LinearRegression::fit: X");
-    ::morphage::detail::requireFinite(ys, "LinearRegression::fit: y");
+    morphage::requireFinite(Xs, "LinearRegression::fit: X");
+    morphage::requireFinite(ys, "LinearRegression::fit: y");
     // Centring removes the offset from the normal equations.
     const Eigen::Matrix<Scalar, 1, Eigen::Dynamic> mx = Xs.colwise().mean();
     const Scalar my = ys.mean();
@@ -47,7 +46,7 @@ public:
       throw NumericalError("LinearRegression::fit: normal equations are singular; use lambda > 0");
     LinearRegression r;
     r.weights = ldlt.solve(rhs);
-    ::morphage::detail::require(r.weights.allFinite(), "LinearRegression::fit: singular normal equations; use lambda > 0");
+    morphage::require(r.weights.allFinite(), "LinearRegression::fit: singular normal equations; use lambda > 0");
     r.bias = my - mx.dot(r.weights);
     return r;
   }
@@ -55,11 +54,10 @@ public:
   /// a(c).
   template <class Derived>
   Scalar predict(const Eigen::MatrixBase<Derived>& c) const {
-    ::morphage::detail::require(c.size() == weights.size(), "LinearRegression::predict: input has " + std::to_string(c.size()) +
+    morphage::require(c.size() == weights.size(), "LinearRegression::predict: input has " + std::to_string(c.size()) +
                                                     " entries, expected " + std::to_string(weights.size()));
     return weights.dot(c.template cast<Scalar>()) + bias;
   }
 };
 
-}  // namespace learn
 }  // namespace morphage

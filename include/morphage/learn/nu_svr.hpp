@@ -29,7 +29,6 @@
 #include "morphage/learn/svr_model.hpp"
 
 namespace morphage {
-namespace learn {
 
 /// Parameters of nu-SVR training; defaults are LIBSVM's (`-n 0.5 -c 1 -e 0.001 -h 1 -m 100`),
 /// except gamma, which LIBSVM defaults to 1/d and which must be given here (<= 0 means 1/d).
@@ -67,7 +66,7 @@ struct NuSVRReport {
   bool kernelPrecomputed = false;
 };
 
-namespace detail_svr {
+namespace detail {
 
 /// LIBSVM's Solver with the Solver_NU specialisations, on the 2l-variable nu-SVR dual.
 class SolverNU {
@@ -409,7 +408,7 @@ private:
   std::vector<float> buf_[2];
 };
 
-}  // namespace detail_svr
+}  // namespace detail
 
 /// Trains a nu-SVR with RBF kernel on samples X (rows, l x d) and targets y (l).
 /// Returns the model (support vectors are the samples with nonzero coefficient, in input order,
@@ -418,20 +417,20 @@ template <class DX, class DY>
 SVRModel<double> trainNuSVR(const Eigen::MatrixBase<DX>& X, const Eigen::MatrixBase<DY>& y, NuSVRParams params,
                             NuSVRReport* report = nullptr, const ProgressCallback& progress = {}) {
   const Eigen::Index l = X.rows(), d = X.cols();
-  ::morphage::detail::require(l >= 2, "trainNuSVR: need at least 2 samples, got " + std::to_string(l));
-  ::morphage::detail::require(y.size() == l, "trainNuSVR: X has " + std::to_string(l) + " rows but y has " +
+  morphage::require(l >= 2, "trainNuSVR: need at least 2 samples, got " + std::to_string(l));
+  morphage::require(y.size() == l, "trainNuSVR: X has " + std::to_string(l) + " rows but y has " +
                                      std::to_string(y.size()) + " values");
-  ::morphage::detail::require(d >= 1, "trainNuSVR: X has no columns");
-  ::morphage::detail::require(l < Eigen::Index(std::numeric_limits<int>::max() / 4), "trainNuSVR: too many samples");
-  ::morphage::detail::require(params.nu > 0 && params.nu <= 1, "trainNuSVR: nu must be in (0, 1], got " + std::to_string(params.nu));
-  ::morphage::detail::require(params.C > 0 && std::isfinite(params.C), "trainNuSVR: C must be positive, got " + std::to_string(params.C));
-  ::morphage::detail::require(params.eps > 0 && std::isfinite(params.eps), "trainNuSVR: eps must be positive, got " + std::to_string(params.eps));
-  ::morphage::detail::require(std::isfinite(params.gamma), "trainNuSVR: gamma must be finite");
-  ::morphage::detail::require(params.cacheMB > 0, "trainNuSVR: cacheMB must be positive");
+  morphage::require(d >= 1, "trainNuSVR: X has no columns");
+  morphage::require(l < Eigen::Index(std::numeric_limits<int>::max() / 4), "trainNuSVR: too many samples");
+  morphage::require(params.nu > 0 && params.nu <= 1, "trainNuSVR: nu must be in (0, 1], got " + std::to_string(params.nu));
+  morphage::require(params.C > 0 && std::isfinite(params.C), "trainNuSVR: C must be positive, got " + std::to_string(params.C));
+  morphage::require(params.eps > 0 && std::isfinite(params.eps), "trainNuSVR: eps must be positive, got " + std::to_string(params.eps));
+  morphage::require(std::isfinite(params.gamma), "trainNuSVR: gamma must be finite");
+  morphage::require(params.cacheMB > 0, "trainNuSVR: cacheMB must be positive");
   RBFKernelColumns::RowMatrix Xd = X.template cast<double>();
   const Eigen::VectorXd yd = y.template cast<double>();
-  ::morphage::detail::requireFinite(Xd, "trainNuSVR: X");
-  ::morphage::detail::requireFinite(yd, "trainNuSVR: y");
+  morphage::requireFinite(Xd, "trainNuSVR: X");
+  morphage::requireFinite(yd, "trainNuSVR: y");
   const double gamma = params.gamma > 0 ? params.gamma : 1.0 / double(d);
 
   reportProgress(progress, "kernel matrix", 0, 1);
@@ -454,7 +453,7 @@ SVRModel<double> trainNuSVR(const Eigen::MatrixBase<DX>& X, const Eigen::MatrixB
   }
   NuSVRReport rep;
   rep.kernelPrecomputed = K.precomputed();
-  detail_svr::SolverNU solver(K, l);
+  detail::SolverNU solver(K, l);
   solver.solve(p, y2, alpha2, params.C, params.eps, params.shrinking, progress, rep);
 
   SVRModel<double> m;
@@ -483,5 +482,4 @@ SVRModel<double> trainNuSVR(const Eigen::MatrixBase<DX>& X, const Eigen::MatrixB
   return m;
 }
 
-}  // namespace learn
 }  // namespace morphage

@@ -19,7 +19,6 @@
 #include "morphage/core/parallel_for.hpp"
 
 namespace morphage {
-namespace learn {
 
 /// Kernel columns of l samples; `column(i)` returns a pointer to l floats, valid until the next
 /// call in cache mode (and for the object's lifetime in full mode).
@@ -126,5 +125,4 @@ private:
   std::vector<bool> present_;
 };
 
-}  // namespace learn
 }  // namespace morphage

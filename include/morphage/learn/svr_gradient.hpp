@@ -21,7 +21,6 @@
 #include "morphage/learn/svr_model.hpp"
 
 namespace morphage {
-namespace learn {
 
 /// Evaluates an SVR function and its gradient with respect to the input c (length d).
 template <class Scalar = double>
@@ -132,5 +131,4 @@ private:
   Scalar gamma_ = Scalar(0), rho_ = Scalar(0);
 };
 
-}  // namespace learn
 }  // namespace morphage

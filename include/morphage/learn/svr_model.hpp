@@ -12,7 +12,6 @@
 #include "morphage/core/error.hpp"
 
 namespace morphage {
-namespace learn {
 
 /// An RBF SVR model (nu-SVR or epsilon-SVR: both share the decision function).
 /// Support vectors are rows of `sv` (nsv x d); `coef` (nsv) are LIBSVM's `sv_coef`.
@@ -38,13 +37,13 @@ public:
 
   /// Checks internal consistency; throws InvalidArgument naming the problem.
   void validate(const std::string& where = "SVRModel") const {
-    ::morphage::detail::require(coef.size() == sv.rows(), where + ": " + std::to_string(coef.size()) +
+    morphage::require(coef.size() == sv.rows(), where + ": " + std::to_string(coef.size()) +
                                                   " coefficients for " + std::to_string(sv.rows()) +
                                                   " support vectors");
-    ::morphage::detail::require(gamma > Scalar(0), where + ": gamma must be positive, got " + std::to_string(double(gamma)));
-    ::morphage::detail::requireFinite(sv, where + ": support vectors");
-    ::morphage::detail::requireFinite(coef, where + ": coefficients");
-    ::morphage::detail::require(std::isfinite(double(rho)), where + ": rho is not finite");
+    morphage::require(gamma > Scalar(0), where + ": gamma must be positive, got " + std::to_string(double(gamma)));
+    morphage::requireFinite(sv, where + ": support vectors");
+    morphage::requireFinite(coef, where + ": coefficients");
+    morphage::require(std::isfinite(double(rho)), where + ": rho is not finite");
   }
 
   /// Decision value for one sample x (length >= dimension()).
@@ -65,5 +64,4 @@ public:
   }
 };
 
-}  // namespace learn
 }  // namespace morphage

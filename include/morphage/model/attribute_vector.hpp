@@ -28,7 +28,7 @@ public:
   AttributeVector() = default;
   /// From a known direction and intercept.
   AttributeVector(Vector direction, Scalar intercept) : w_(std::move(direction)), c_(intercept) {
-    ::morphage::detail::requireFinite(w_, "AttributeVector direction");
+    morphage::requireFinite(w_, "AttributeVector direction");
     if (w_.size() == 0 || w_.squaredNorm() == Scalar(0))
       throw InvalidArgument("AttributeVector: the direction must be non-zero");
   }
@@ -46,8 +46,8 @@ public:
                             std::to_string(p) + " coefficient rows");
     if (p < 2 || m < 1) throw InvalidArgument("AttributeVector::fit: need at least 2 samples and 1 coefficient");
     if (!(ridge >= 0) || !std::isfinite(ridge)) throw InvalidArgument("AttributeVector::fit: ridge must be >= 0");
-    ::morphage::detail::requireFinite(alphas, "AttributeVector::fit coefficients");
-    ::morphage::detail::requireFinite(attributes, "AttributeVector::fit attributes");
+    morphage::requireFinite(alphas, "AttributeVector::fit coefficients");
+    morphage::requireFinite(attributes, "AttributeVector::fit attributes");
     Eigen::MatrixXd X = alphas.template cast<double>();
     Eigen::VectorXd b = attributes.template cast<double>();
     const Eigen::RowVectorXd xm = X.colwise().mean();
@@ -116,7 +116,7 @@ public:
       d(Index(j)) = double(deltas[j]);
     }
     attrs[0].checkSize(alpha.size(), "jointChange");
-    ::morphage::detail::requireFinite(d, "AttributeVector::jointChange deltas");
+    morphage::requireFinite(d, "AttributeVector::jointChange deltas");
     // Minimum-norm solution of W x = d.
     const Eigen::VectorXd x = W.completeOrthogonalDecomposition().solve(d);
     const double res = (W * x - d).norm(), scale = std::max(1.0, d.norm());

@@ -42,11 +42,7 @@ public:
                             ", expected " + std::to_string(3 * nv));
     if (uvs_.rows() != 0 && uvs_.rows() != nv)
       throw InvalidArgument("MorphableModel: " + std::to_string(uvs_.rows()) + " UVs for " + std::to_string(nv) + " vertices");
-    for (Index f = 0; f < triangles_.rows(); ++f)
-      for (int k = 0; k < 3; ++k)
-        if (triangles_(f, k) < 0 || triangles_(f, k) >= nv)
-          throw InvalidArgument("MorphableModel: triangle " + std::to_string(f) + " references vertex " +
-                                std::to_string(triangles_(f, k)) + " of " + std::to_string(nv));
+    requireIndicesInRange(triangles_, nv, "MorphableModel", "triangle");
   }
 
   /// Builds shape (and color, when every mesh has per-vertex colors) models from meshes in

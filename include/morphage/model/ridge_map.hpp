@@ -46,7 +46,7 @@ public:
   RidgeMap() = default;
   /// From a known map M (ms x mf).
   explicit RidgeMap(Matrix M, double lambda = 0.0) : M_(std::move(M)), lambda_(lambda) {
-    ::morphage::detail::requireFinite(M_, "RidgeMap matrix");
+    morphage::requireFinite(M_, "RidgeMap matrix");
   }
 
   /// Fits M for a fixed lambda >= 0, using the p x p system when p <= mf and the mf x mf system
@@ -193,8 +193,8 @@ private:
       throw InvalidArgument(std::string(what) + ": A has " + std::to_string(A.cols()) + " samples (columns), B has " +
                             std::to_string(B.cols()));
     if (A.cols() < 1 || A.rows() < 1 || B.rows() < 1) throw InvalidArgument(std::string(what) + ": empty input");
-    ::morphage::detail::requireFinite(A, std::string(what) + " A");
-    ::morphage::detail::requireFinite(B, std::string(what) + " B");
+    morphage::requireFinite(A, std::string(what) + " A");
+    morphage::requireFinite(B, std::string(what) + " B");
   }
 
   /// Thin SVD A = P diag(s) Q^T, reused for every lambda.

@@ -16,8 +16,8 @@
 #include <string>
 
 #include "morphage/core/error.hpp"
-#include "morphage/fitting/levenberg_marquardt.hpp"
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/optim/levenberg_marquardt.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 
 namespace morphage {
 
@@ -25,7 +25,7 @@ namespace morphage {
 struct SphereFitOptions {
   double targetRadius = 0;  ///< r_d, in the points' units (used when weight > 0)
   double weight = 0;        ///< lambda_d >= 0
-  fitting::LevenbergMarquardtOptions solver{};
+  LevenbergMarquardtOptions solver{};
 };
 
 /// The fitted sphere and how the fit went.
@@ -45,7 +45,7 @@ SphereFit fitSphere(const PointMatrix<S>& points, const SphereFitOptions& option
   const Eigen::Index n = points.rows();
   if (n < (options.weight > 0 ? 3 : 4))
     throw InvalidArgument("fitSphere: needs at least " + std::string(options.weight > 0 ? "3" : "4") + " points, got " + std::to_string(n));
-  ::morphage::detail::requireFinite(points, "fitSphere points");
+  morphage::requireFinite(points, "fitSphere points");
   if (!(options.weight >= 0) || !std::isfinite(options.weight)) throw InvalidArgument("fitSphere: weight must be finite and >= 0");
   if (options.weight > 0 && !(options.targetRadius > 0)) throw InvalidArgument("fitSphere: a positive targetRadius is needed with weight > 0");
   // Work relative to the centroid (conditioning).
@@ -89,7 +89,7 @@ SphereFit fitSphere(const PointMatrix<S>& points, const SphereFitOptions& option
       J(n, 3) = sl;
     }
   };
-  const auto rep = fitting::minimizeLevenbergMarquardt<double>(f, p, options.solver);
+  const auto rep = minimizeLevenbergMarquardt<double>(f, p, options.solver);
   SphereFit out;
   out.center = p.head<3>() + mean;
   out.radius = std::abs(p(3));
@@ -109,7 +109,7 @@ SphereFit fitSphere(const PointMatrix<S>& points, const SphereFitOptions& option
 /// the centre (no direction) throws InvalidArgument.
 template <class S>
 PointMatrix<S> projectOntoSphere(const PointMatrix<S>& points, const SphereFit& sphere) {
-  ::morphage::detail::requireFinite(points, "projectOntoSphere points");
+  morphage::requireFinite(points, "projectOntoSphere points");
   PointMatrix<S> out(points.rows(), 3);
   for (Eigen::Index i = 0; i < points.rows(); ++i) {
     const Eigen::Vector3d d = points.row(i).transpose().template cast<double>() - sphere.center;

@@ -33,15 +33,17 @@
 #include <utility>
 #include <vector>
 
+#include "morphage/core/constants.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/core/parallel_for.hpp"
 #include "morphage/core/progress.hpp"
+#include "morphage/linalg/preconditioned_cg.hpp"
 #include "morphage/geometry/adjacency.hpp"
 #include "morphage/geometry/closest_point.hpp"
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 #include "morphage/geometry/normals.hpp"
 #include "morphage/geometry/point_triangle.hpp"
-#include "morphage/registration/block_sparse_cholesky.hpp"
+#include "morphage/linalg/block_sparse_cholesky.hpp"
 #include "morphage/registration/rigid_alignment.hpp"
 #include "morphage/traits/mesh_traits.hpp"
 
@@ -125,8 +127,8 @@ public:
   /// Copies the template's vertices and faces and analyses the sparsity pattern.
   explicit NonRigidICP(const Mesh& templ, NonRigidICPOptions options = {}) : options_(std::move(options)) {
     check_mesh<Mesh>();
-    V0_ = detail::validatedVertices(templ, "NonRigidICP template").template cast<double>();
-    F_ = detail::validatedFaces(templ, std::size_t(V0_.rows()), "NonRigidICP template");
+    V0_ = validatedVertices(templ, "NonRigidICP template").template cast<double>();
+    F_ = validatedFaces(templ, std::size_t(V0_.rows()), "NonRigidICP template");
     if (V0_.rows() < 3) throw InvalidArgument("NonRigidICP: the template needs at least 3 vertices");
     if (F_.rows() == 0) throw InvalidArgument("NonRigidICP: the template needs triangles (its edges regularise the deformation)");
     validateOptions();
@@ -136,7 +138,7 @@ public:
     diagonal_ = (hi - lo).norm();
     if (!(diagonal_ > 0)) throw InvalidArgument("NonRigidICP: the template's vertices all coincide");
     Vn_ = (V0_.rowwise() - center_.transpose()) / diagonal_;
-    const MeshEdges E = detail::meshEdgesOf(F_);
+    const MeshEdges E = meshEdges(F_);
     edges_.reserve(std::size_t(E.numEdges()));
     for (Eigen::Index e = 0; e < E.numEdges(); ++e) edges_.emplace_back(E.edges(e, 0), E.edges(e, 1));
     const auto t0 = std::chrono::steady_clock::now();
@@ -166,7 +168,7 @@ public:
   void addLineLandmark(LineLandmark line) {
     if (line.points.rows() < (line.triangles.rows() ? 3 : 1))
       throw InvalidArgument("NonRigidICP line landmark: too few points (" + std::to_string(line.points.rows()) + ")");
-    ::morphage::detail::requireFinite(line.points, "NonRigidICP line landmark points");
+    morphage::requireFinite(line.points, "NonRigidICP line landmark points");
     for (auto v : line.vertices)
       if (v < 0 || v >= V0_.rows())
         throw InvalidArgument("NonRigidICP line landmark: vertex " + std::to_string(v) + " outside 0.." + std::to_string(V0_.rows() - 1));
@@ -182,8 +184,8 @@ public:
   /// Registers onto a target mesh (any adapted type; zero faces = point cloud).
   template <class TargetMesh>
   NonRigidICPResult<Scalar> compute(const TargetMesh& target, const ProgressCallback& progress = {}) {
-    const auto V = detail::validatedVertices(target, "NonRigidICP target");
-    const auto F = detail::validatedFaces(target, std::size_t(V.rows()), "NonRigidICP target");
+    const auto V = validatedVertices(target, "NonRigidICP target");
+    const auto F = validatedFaces(target, std::size_t(V.rows()), "NonRigidICP target");
     return compute(PointMatrix<double>(V.template cast<double>()), F, progress);
   }
 
@@ -220,7 +222,7 @@ public:
     const std::size_t levels = options_.stiffness.size();
     const std::size_t totalSteps = levels * std::size_t(options_.maxIterationsPerLevel);
     std::size_t step = 0;
-    const double minCos = std::cos(options_.normalAngleDegrees * 3.14159265358979323846 / 180.0);
+    const double minCos = std::cos(options_.normalAngleDegrees * kPi / 180.0);
     const double maxDist = options_.maxDistance;  // already relative to the diagonal
     PointMatrix<double> P = positions(Vh, X);
     std::vector<ClosestPoint<double>> match(static_cast<std::size_t>(n));
@@ -234,7 +236,7 @@ public:
         reportProgress(progress, "stiffness " + formatNumber(lr.stiffness), step, totalSteps);
         // 1. closest compatible points for the current surface
         auto t0 = std::chrono::steady_clock::now();
-        const PointMatrix<double> N = detail::vertexNormalsOf(P, F_, NormalWeighting::Area, nullptr);
+        const PointMatrix<double> N = vertexNormals(P, F_, NormalWeighting::Area);
         parallel_for<Eigen::Index>(0, n, [&](Eigen::Index i) {
           if (dataWeight(i) > 0)
             match[std::size_t(i)] = query.closestCompatible(P.row(i).transpose(), N.row(i).transpose(), minCos,
@@ -383,7 +385,7 @@ private:
     const Eigen::Index segs = l.closed ? l.points.rows() : l.points.rows() - 1;
     for (Eigen::Index s = 0; s < segs; ++s) {
       const Eigen::Vector3d a = l.points.row(s).transpose(), b = l.points.row((s + 1) % l.points.rows()).transpose();
-      const double t = detail::closestParamOnSegment<double>(p, a, b);
+      const double t = closestParamOnSegment<double>(p, a, b);
       const Eigen::Vector3d q = a + t * (b - a);
       const double d = (q - p).squaredNorm();
       if (d < bestD) {
@@ -458,32 +460,13 @@ private:
         // Preconditioned conjugate gradients on the double system, preconditioned by the float
         // factor (column-wise, the three coordinates together): converges in a few steps where
         // plain iterative refinement stalls on stiff levels.
-        const Eigen::Index k = rhs_.cols();
-        X = cholF_.solve(rhs_.cast<float>()).template cast<double>();
-        Eigen::MatrixXd R = rhs_ - A_.multiply(X);
-        Eigen::MatrixXd Z = cholF_.solve(R.cast<float>()).template cast<double>();
-        Eigen::MatrixXd Pd = Z;
-        Eigen::VectorXd rz = (R.array() * Z.array()).colwise().sum().transpose();
-        const Eigen::VectorXd bnorm = rhs_.colwise().norm().transpose().cwiseMax(1e-300);
-        double rel = (R.colwise().norm().transpose().array() / bnorm.array()).maxCoeff();
-        for (int r = 0; r < options_.refinementSteps && rel > 1e-7; ++r) {
-          const Eigen::MatrixXd AP = A_.multiply(Pd);
-          for (Eigen::Index c = 0; c < k; ++c) {
-            const double pAp = Pd.col(c).dot(AP.col(c));
-            if (!(pAp > 0)) continue;
-            const double a = rz(c) / pAp;
-            X.col(c) += a * Pd.col(c);
-            R.col(c) -= a * AP.col(c);
-          }
-          Z = cholF_.solve(R.cast<float>()).template cast<double>();
-          for (Eigen::Index c = 0; c < k; ++c) {
-            const double rzNew = R.col(c).dot(Z.col(c));
-            const double beta = rz(c) > 0 ? rzNew / rz(c) : 0.0;
-            Pd.col(c) = Z.col(c) + beta * Pd.col(c);
-            rz(c) = rzNew;
-          }
-          rel = (R.colwise().norm().transpose().array() / bnorm.array()).maxCoeff();
-        }
+        auto floatSolve = [&](const Eigen::MatrixXd& R) -> Eigen::MatrixXd {
+          return cholF_.solve(R.cast<float>()).template cast<double>();
+        };
+        X = floatSolve(rhs_);
+        const PCGReport cg = preconditionedConjugateGradient([&](const Eigen::MatrixXd& P) { return A_.multiply(P); },
+                                                             floatSolve, rhs_, X, options_.refinementSteps, 1e-7);
+        const double rel = cg.relativeResidual;
         lr.solveSeconds += seconds(t0);
         if (rel < 1e-6) return X;
       }

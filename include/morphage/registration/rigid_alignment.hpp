@@ -64,8 +64,8 @@ SimilarityTransform<S> umeyamaTransform(const PointMatrix<S>& source, const Poin
   if (source.rows() < 3) throw InvalidArgument("umeyamaTransform: needs at least 3 point pairs, got " + std::to_string(source.rows()));
   if (weights.size() != 0 && weights.size() != source.rows())
     throw InvalidArgument("umeyamaTransform: " + std::to_string(weights.size()) + " weights for " + std::to_string(source.rows()) + " pairs");
-  ::morphage::detail::requireFinite(source, "umeyamaTransform source");
-  ::morphage::detail::requireFinite(target, "umeyamaTransform target");
+  morphage::requireFinite(source, "umeyamaTransform source");
+  morphage::requireFinite(target, "umeyamaTransform target");
   using V3 = Eigen::Matrix<double, 3, 1>;
   const Eigen::Index n = source.rows();
   Eigen::VectorXd w = weights.size() ? Eigen::VectorXd(weights.template cast<double>()) : Eigen::VectorXd::Ones(n);
@@ -123,7 +123,7 @@ RigidICPReport<S> rigidICP(const PointMatrix<S>& source, const ClosestPointQuery
   if (source.rows() < 3) throw InvalidArgument("rigidICP: needs at least 3 source points, got " + std::to_string(source.rows()));
   if (!(options.trimFraction > 0 && options.trimFraction <= 1))
     throw InvalidArgument("rigidICP: trimFraction must be in (0, 1], got " + std::to_string(options.trimFraction));
-  ::morphage::detail::requireFinite(source, "rigidICP source");
+  morphage::requireFinite(source, "rigidICP source");
   RigidICPReport<S> rep;
   rep.transform = initial;
   PointMatrix<S> cur = initial.apply(source);

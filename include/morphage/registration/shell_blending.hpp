@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "morphage/core/error.hpp"
-#include "morphage/geometry/detail/mesh_arrays.hpp"
-#include "morphage/geometry/distance_transform.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
+#include "morphage/image/distance_transform.hpp"
 #include "morphage/image/image.hpp"
 
 namespace morphage {

@@ -15,13 +15,10 @@
 #include <string>
 #include <utility>
 
+#include "morphage/core/constants.hpp"
 #include "morphage/core/error.hpp"
 
 namespace morphage {
-
-namespace detail {
-inline constexpr double kCameraPi = 3.14159265358979323846;
-}  // namespace detail
 
 /// How 3D points map to the image plane.
 enum class Projection {
@@ -96,7 +93,7 @@ public:
       zmax = std::max(zmax, corners[k].z());
     }
     if (projection == Projection::Perspective) {
-      const double tanY = std::tan(0.5 * fovY * detail::kCameraPi / 180.0) * fill;
+      const double tanY = std::tan(0.5 * fovY * kPi / 180.0) * fill;
       const double tanX = tanY * double(width) / double(height);
       // Corner k projects inside when |x| <= tanX (dist + z) and |y| <= tanY (dist + z).
       double dist = 1e-9;
@@ -139,7 +136,7 @@ public:
 
   /// Focal length in pixels (perspective) or pixels per world unit (orthographic).
   double focalPixels() const {
-    return projection == Projection::Perspective ? 0.5 * double(height) / std::tan(0.5 * fovY * detail::kCameraPi / 180.0)
+    return projection == Projection::Perspective ? 0.5 * double(height) / std::tan(0.5 * fovY * kPi / 180.0)
                                                  : double(height) / viewHeight;
   }
 

@@ -23,9 +23,10 @@
 #include <string>
 #include <vector>
 
+#include "morphage/core/colour_map.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/core/parallel_for.hpp"
-#include "morphage/geometry/detail/mesh_arrays.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 #include "morphage/geometry/normals.hpp"
 #include "morphage/geometry/triangle_mesh.hpp"
 #include "morphage/image/image.hpp"
@@ -89,22 +90,6 @@ struct RenderResult {
     return n;
   }
 };
-
-/// The viridis colormap (perceptually uniform, colour-blind safe) at t in [0, 1] (clamped),
-/// interpolated linearly between 10 equally spaced reference colours.
-inline Eigen::Vector3d viridis(double t) {
-  static const double table[10][3] = {
-      {0x44, 0x01, 0x54}, {0x48, 0x28, 0x78}, {0x3E, 0x4A, 0x89}, {0x31, 0x68, 0x8E}, {0x26, 0x82, 0x8E},
-      {0x1F, 0x9E, 0x89}, {0x35, 0xB7, 0x79}, {0x6D, 0xCD, 0x59}, {0xB4, 0xDE, 0x2C}, {0xFD, 0xE7, 0x25}};
-  if (!(t > 0.0)) t = 0.0;  // also maps NaN to 0
-  if (t > 1.0) t = 1.0;
-  const double x = t * 9.0;
-  const int i = std::min(8, int(x));
-  const double a = x - i;
-  Eigen::Vector3d c;
-  for (int k = 0; k < 3; ++k) c(k) = ((1.0 - a) * table[i][k] + a * table[i + 1][k]) / 255.0;
-  return c;
-}
 
 /// Appearance of a TriangleMesh: its colors, normals and UVs (per vertex or per corner), and
 /// `texture` when given (the caller loads mesh.textureFile; the view must outlive rendering).
@@ -341,8 +326,8 @@ public:
   /// InvalidArgument for bad indices, non-finite vertices or attributes of the wrong size.
   template <class M>
   RenderResult render(const M& mesh, const MeshAppearance& appearance = {}) const {
-    const auto Vs = detail::validatedVertices(mesh, "Rasterizer::render");
-    const auto F = detail::validatedFaces(mesh, std::size_t(Vs.rows()), "Rasterizer::render");
+    const auto Vs = validatedVertices(mesh, "Rasterizer::render");
+    const auto F = validatedFaces(mesh, std::size_t(Vs.rows()), "Rasterizer::render");
     return renderArrays(Vs.template cast<double>(), F, appearance);
   }
 
@@ -379,26 +364,21 @@ private:
     };
     if (a.normals.rows() > 0) {
       rows(a.normals.rows(), nv, "MeshAppearance::normals");
-      ::morphage::detail::requireFinite(a.normals, "MeshAppearance::normals");
+      morphage::requireFinite(a.normals, "MeshAppearance::normals");
     }
     if (src == ColorSource::VertexColors) {
       rows(a.vertexColors.rows(), nv, "MeshAppearance::vertexColors");
-      ::morphage::detail::requireFinite(a.vertexColors, "MeshAppearance::vertexColors");
+      morphage::requireFinite(a.vertexColors, "MeshAppearance::vertexColors");
     }
     if (src == ColorSource::Texture) {
       if (a.texture.empty()) throw InvalidArgument("Rasterizer: ColorSource::Texture without a texture");
       if (a.texture.channels() != 1 && a.texture.channels() != 3 && a.texture.channels() != 4)
         throw InvalidArgument("Rasterizer: texture must have 1, 3 or 4 channels, got " +
                               std::to_string(a.texture.channels()));
-      ::morphage::detail::requireFinite(a.uvs, "MeshAppearance::uvs");
+      morphage::requireFinite(a.uvs, "MeshAppearance::uvs");
       if (a.uvFaces.rows() > 0) {
         rows(a.uvFaces.rows(), nf, "MeshAppearance::uvFaces");
-        for (Eigen::Index f = 0; f < nf; ++f)
-          for (int k = 0; k < 3; ++k)
-            if (a.uvFaces(f, k) < 0 || a.uvFaces(f, k) >= a.uvs.rows())
-              throw InvalidArgument("Rasterizer: uvFaces(" + std::to_string(f) + ", " + std::to_string(k) +
-                                    ") = " + std::to_string(a.uvFaces(f, k)) + " outside 0.." +
-                                    std::to_string(a.uvs.rows() - 1));
+        requireIndicesInRange(a.uvFaces, a.uvs.rows(), "Rasterizer: MeshAppearance::uvFaces", "uv face", "uvs");
       } else {
         rows(a.uvs.rows(), nv, "MeshAppearance::uvs (per vertex)");
       }
@@ -412,12 +392,12 @@ private:
     const bool persp = camera_.projection == Projection::Perspective;
 
     // Face normals and facing (used for culling and two-sided lighting).
-    const MatX3 FN = detail::faceNormalsOf<double>(V, F);
+    const MatX3 FN = faceNormals(V, F);
     MatX3 VN;
     if (a.normals.rows() > 0) {
       VN = a.normals;
     } else if (options_.smoothNormals) {
-      VN = detail::vertexNormalsOf<double>(V, F, NormalWeighting::Angle, nullptr);
+      VN = vertexNormals(V, F, NormalWeighting::Angle);
     }
     std::vector<char> backFacing(std::size_t(F.rows())), skip(std::size_t(F.rows()), 0);
     const Eigen::Vector3d fwd = camera_.forward();

@@ -23,26 +23,26 @@ struct image_traits {
   static constexpr bool morphage_unspecialised = true;
 };
 
-namespace traits_detail {
+namespace detail {
 template <class...>
 using void_t_img = void;
 template <class I, class = void>
 struct is_image_specialised : std::true_type {};
 template <class I>
 struct is_image_specialised<I, void_t_img<decltype(image_traits<I>::morphage_unspecialised)>> : std::false_type {};
-}  // namespace traits_detail
+}  // namespace detail
 
 template <class I, class = void>
 struct has_image_pixel : std::false_type {};
 template <class I>
-struct has_image_pixel<I, traits_detail::void_t_img<typename image_traits<I>::pixel>>
+struct has_image_pixel<I, detail::void_t_img<typename image_traits<I>::pixel>>
     : std::is_arithmetic<typename image_traits<I>::pixel> {};
 
 #define MORPHAGE_DETAIL_IMAGE_SIZE_DETECTOR(name)                                                          \
   template <class I, class = void>                                                                        \
   struct has_image_##name : std::false_type {};                                                           \
   template <class I>                                                                                      \
-  struct has_image_##name<I, traits_detail::void_t_img<decltype(image_traits<I>::name(std::declval<const I&>()))>> \
+  struct has_image_##name<I, detail::void_t_img<decltype(image_traits<I>::name(std::declval<const I&>()))>> \
       : std::is_convertible<decltype(image_traits<I>::name(std::declval<const I&>())), std::size_t> {};
 MORPHAGE_DETAIL_IMAGE_SIZE_DETECTOR(width)
 MORPHAGE_DETAIL_IMAGE_SIZE_DETECTOR(height)
@@ -53,7 +53,7 @@ MORPHAGE_DETAIL_IMAGE_SIZE_DETECTOR(row_stride)
 template <class I, class = void>
 struct has_image_data : std::false_type {};
 template <class I>
-struct has_image_data<I, traits_detail::void_t_img<typename image_traits<I>::pixel,
+struct has_image_data<I, detail::void_t_img<typename image_traits<I>::pixel,
                                                    decltype(image_traits<I>::data(std::declval<const I&>()))>>
     : std::is_convertible<decltype(image_traits<I>::data(std::declval<const I&>())),
                           const typename image_traits<I>::pixel*> {};
@@ -61,14 +61,14 @@ struct has_image_data<I, traits_detail::void_t_img<typename image_traits<I>::pix
 template <class I, class = void>
 struct has_image_mutable_data : std::false_type {};
 template <class I>
-struct has_image_mutable_data<I, traits_detail::void_t_img<typename image_traits<I>::pixel,
+struct has_image_mutable_data<I, detail::void_t_img<typename image_traits<I>::pixel,
                                                            decltype(image_traits<I>::mutable_data(std::declval<I&>()))>>
     : std::is_convertible<decltype(image_traits<I>::mutable_data(std::declval<I&>())),
                           typename image_traits<I>::pixel*> {};
 
 /// True when I satisfies every read requirement of image_traits.
 template <class I>
-inline constexpr bool is_image_v = traits_detail::is_image_specialised<I>::value && has_image_pixel<I>::value &&
+inline constexpr bool is_image_v = detail::is_image_specialised<I>::value && has_image_pixel<I>::value &&
                                    has_image_width<I>::value && has_image_height<I>::value &&
                                    has_image_channels<I>::value && has_image_row_stride<I>::value &&
                                    has_image_data<I>::value;
@@ -78,7 +78,7 @@ inline constexpr bool is_mutable_image_v = is_image_v<I> && has_image_mutable_da
 /// One static_assert per requirement; call at the top of generic image entry points.
 template <class I>
 constexpr void check_image() {
-  static_assert(traits_detail::is_image_specialised<I>::value,
+  static_assert(detail::is_image_specialised<I>::value,
                 "morphage: no image_traits<I> specialisation for this image type; specialise "
                 "morphage::image_traits or wrap the buffer in morphage::ImageView (see docs/adaptors.md#image-traits)");
   static_assert(has_image_pixel<I>::value,

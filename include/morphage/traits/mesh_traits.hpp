@@ -31,7 +31,7 @@ struct mesh_traits {
   static constexpr bool morphage_unspecialised = true;
 };
 
-namespace traits_detail {
+namespace detail {
 template <class...>
 using void_t = void;
 
@@ -39,37 +39,37 @@ template <class M, class = void>
 struct is_specialised : std::true_type {};
 template <class M>
 struct is_specialised<M, void_t<decltype(mesh_traits<M>::morphage_unspecialised)>> : std::false_type {};
-}  // namespace traits_detail
+}  // namespace detail
 
 // --- one detector per requirement ------------------------------------------------------------
 template <class M, class = void>
 struct has_mesh_scalar : std::false_type {};
 template <class M>
-struct has_mesh_scalar<M, traits_detail::void_t<typename mesh_traits<M>::scalar>>
+struct has_mesh_scalar<M, detail::void_t<typename mesh_traits<M>::scalar>>
     : std::is_floating_point<typename mesh_traits<M>::scalar> {};
 
 template <class M, class = void>
 struct has_mesh_index : std::false_type {};
 template <class M>
-struct has_mesh_index<M, traits_detail::void_t<typename mesh_traits<M>::index>>
+struct has_mesh_index<M, detail::void_t<typename mesh_traits<M>::index>>
     : std::is_integral<typename mesh_traits<M>::index> {};
 
 template <class M, class = void>
 struct has_num_vertices : std::false_type {};
 template <class M>
-struct has_num_vertices<M, traits_detail::void_t<decltype(mesh_traits<M>::num_vertices(std::declval<const M&>()))>>
+struct has_num_vertices<M, detail::void_t<decltype(mesh_traits<M>::num_vertices(std::declval<const M&>()))>>
     : std::is_convertible<decltype(mesh_traits<M>::num_vertices(std::declval<const M&>())), std::size_t> {};
 
 template <class M, class = void>
 struct has_num_faces : std::false_type {};
 template <class M>
-struct has_num_faces<M, traits_detail::void_t<decltype(mesh_traits<M>::num_faces(std::declval<const M&>()))>>
+struct has_num_faces<M, detail::void_t<decltype(mesh_traits<M>::num_faces(std::declval<const M&>()))>>
     : std::is_convertible<decltype(mesh_traits<M>::num_faces(std::declval<const M&>())), std::size_t> {};
 
 template <class M, class = void>
 struct has_vertex_access : std::false_type {};
 template <class M>
-struct has_vertex_access<M, traits_detail::void_t<typename mesh_traits<M>::scalar,
+struct has_vertex_access<M, detail::void_t<typename mesh_traits<M>::scalar,
                                                   decltype(mesh_traits<M>::vertex(std::declval<const M&>(), std::size_t{}))>>
     : std::integral_constant<
           bool, std::is_convertible<decltype(mesh_traits<M>::vertex(std::declval<const M&>(), std::size_t{})),
@@ -80,7 +80,7 @@ struct has_vertex_access<M, traits_detail::void_t<typename mesh_traits<M>::scala
 template <class M, class = void>
 struct has_face_access : std::false_type {};
 template <class M>
-struct has_face_access<M, traits_detail::void_t<typename mesh_traits<M>::index,
+struct has_face_access<M, detail::void_t<typename mesh_traits<M>::index,
                                                 decltype(mesh_traits<M>::face(std::declval<const M&>(), std::size_t{}))>>
     : std::is_convertible<decltype(mesh_traits<M>::face(std::declval<const M&>(), std::size_t{})),
                           std::array<typename mesh_traits<M>::index, 3>> {};
@@ -88,14 +88,14 @@ struct has_face_access<M, traits_detail::void_t<typename mesh_traits<M>::index,
 template <class M, class = void>
 struct has_set_vertex : std::false_type {};
 template <class M>
-struct has_set_vertex<M, traits_detail::void_t<decltype(mesh_traits<M>::set_vertex(
+struct has_set_vertex<M, detail::void_t<decltype(mesh_traits<M>::set_vertex(
                              std::declval<M&>(), std::size_t{},
                              std::declval<const Eigen::Matrix<typename mesh_traits<M>::scalar, 3, 1>&>()))>>
     : std::true_type {};
 
 /// True when M satisfies every read requirement of mesh_traits.
 template <class M>
-inline constexpr bool is_mesh_v = traits_detail::is_specialised<M>::value && has_mesh_scalar<M>::value &&
+inline constexpr bool is_mesh_v = detail::is_specialised<M>::value && has_mesh_scalar<M>::value &&
                                   has_mesh_index<M>::value && has_num_vertices<M>::value &&
                                   has_num_faces<M>::value && has_vertex_access<M>::value &&
                                   has_face_access<M>::value;
@@ -108,7 +108,7 @@ inline constexpr bool is_mutable_mesh_v = is_mesh_v<M> && has_set_vertex<M>::val
 /// entry point: `check_mesh<M>();`
 template <class M>
 constexpr void check_mesh() {
-  static_assert(traits_detail::is_specialised<M>::value,
+  static_assert(detail::is_specialised<M>::value,
                 "morphage: no mesh_traits<M> specialisation for this mesh type; specialise "
                 "morphage::mesh_traits or use a ready adaptor (see docs/adaptors.md#mesh-traits)");
   static_assert(has_mesh_scalar<M>::value,

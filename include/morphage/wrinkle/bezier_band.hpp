@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "morphage/core/constants.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/geometry/triangle_mesh.hpp"
 
@@ -111,7 +112,7 @@ public:
 
   /// Folds any angle into [0, pi).
   static Scalar foldAngle(Scalar a) {
-    const Scalar pi = Scalar(3.14159265358979323846);
+    const Scalar pi = Scalar(kPi);
     a = std::fmod(a, pi);
     if (a < 0) a += pi;
     if (a >= pi) a -= pi;

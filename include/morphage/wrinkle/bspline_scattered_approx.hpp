@@ -92,10 +92,10 @@ public:
     if (weights.size() != 0 && weights.size() != n)
       throw InvalidArgument("BSplineScatteredApprox::fit: " + std::to_string(weights.size()) + " weights for " +
                             std::to_string(n) + " points");
-    ::morphage::detail::requireFinite(points, "BSplineScatteredApprox::fit points");
-    ::morphage::detail::requireFinite(values, "BSplineScatteredApprox::fit values");
+    morphage::requireFinite(points, "BSplineScatteredApprox::fit points");
+    morphage::requireFinite(values, "BSplineScatteredApprox::fit values");
     if (weights.size()) {
-      ::morphage::detail::requireFinite(weights, "BSplineScatteredApprox::fit weights");
+      morphage::requireFinite(weights, "BSplineScatteredApprox::fit weights");
       for (Eigen::Index i = 0; i < n; ++i)
         if (weights[i] < 0)
           throw InvalidArgument("BSplineScatteredApprox::fit: weight " + std::to_string(i) + " is negative");

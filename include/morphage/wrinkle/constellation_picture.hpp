@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "morphage/core/colour_map.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/image/image.hpp"
 #include "morphage/wrinkle/bezier_band.hpp"
@@ -54,12 +55,8 @@ public:
     for (int i = 0; i < W; ++i)
       for (int j = 0; j < H; ++j) {
         const double t = (map[std::size_t(i) * std::size_t(H) + std::size_t(j)] - lo) / (hi - lo);
-        // viridis-like ramp: dark blue -> teal -> yellow
-        const double r = std::clamp(-0.2 + 1.3 * t * t, 0.0, 1.0), g = std::clamp(0.1 + 0.85 * t, 0.0, 1.0),
-                     b = std::clamp(0.45 + 0.6 * t - 1.0 * t * t, 0.0, 1.0);
-        img(std::size_t(i), std::size_t(j), 0) = std::uint8_t(std::lround(255 * r));
-        img(std::size_t(i), std::size_t(j), 1) = std::uint8_t(std::lround(255 * g));
-        img(std::size_t(i), std::size_t(j), 2) = std::uint8_t(std::lround(255 * b));
+        const Eigen::Vector3d c = viridis(t);
+        for (int k = 0; k < 3; ++k) img(std::size_t(i), std::size_t(j), std::size_t(k)) = std::uint8_t(std::lround(255 * c(k)));
       }
     return img;
   }

@@ -40,8 +40,8 @@ public:
       throw InvalidArgument("WrinkleCountModel::fit: " + std::to_string(ages.size()) + " ages for " +
                             std::to_string(counts.size()) + " counts");
     if (degree < 1 || degree > 6) throw InvalidArgument("WrinkleCountModel::fit: degree must be in [1, 6]");
-    ::morphage::detail::requireFinite(ages.data(), ages.size(), "WrinkleCountModel::fit ages");
-    ::morphage::detail::requireFinite(counts.data(), counts.size(), "WrinkleCountModel::fit counts");
+    morphage::requireFinite(ages.data(), ages.size(), "WrinkleCountModel::fit ages");
+    morphage::requireFinite(counts.data(), counts.size(), "WrinkleCountModel::fit counts");
     const int first = constantTerm ? 0 : 1, nc = degree - first + 1;
     std::vector<double> distinct(ages);
     std::sort(distinct.begin(), distinct.end());

@@ -1,8 +1,7 @@
 /// \file labeled_curves.hpp
-/// Labeled wrinkle curves as plain structs (the library takes these; the CLI reads and writes
-/// them as JSON: {"texture_size": [W, H], "faces": [{"age": a, "wrinkles": [{"region": "HF",
-/// "control_points": [[u, v], ...]}]}]}), and the sample points drawn from them for the
-/// occurrence, distance and length models (thesis 5.2.2-5.2.4).
+/// Labeled wrinkle curves as plain structs (wrinkle/io/labeled_curves_json.hpp reads and writes
+/// them as JSON), and the sample points drawn from them for the occurrence, distance and length
+/// models (thesis 5.2.2-5.2.4).
 #pragma once
 
 #include <Eigen/Core>
@@ -43,8 +42,10 @@ struct LabeledWrinkle {
   }
 };
 
-/// The wrinkles of one face, with the person's age in years.
+/// The wrinkles of one face, with the person's age in years and an optional identifier (used to
+/// name per-face files, e.g. `<id>_displacement.npy`).
 struct LabeledFace {
+  std::string id;
   double age = 0;
   std::vector<LabeledWrinkle> wrinkles;
 };
@@ -61,17 +62,27 @@ struct LabeledCurveSet {
       throw InvalidArgument(what + ": texture_size must be positive, got " + std::to_string(width) + "x" +
                             std::to_string(height));
     for (std::size_t f = 0; f < faces.size(); ++f) {
-      if (!std::isfinite(faces[f].age))
-        throw InvalidArgument(what + ": face " + std::to_string(f) + " has a non-finite age");
+      if (!std::isfinite(faces[f].age) || faces[f].age < 0 || faces[f].age > 150)
+        throw InvalidArgument(what + ": face " + std::to_string(f) + " has age " + std::to_string(faces[f].age) +
+                              ", expected years in [0, 150]");
       for (std::size_t w = 0; w < faces[f].wrinkles.size(); ++w) {
         const auto& cp = faces[f].wrinkles[w].controlPoints;
         if (cp.size() < 4 || (cp.size() - 1) % 3 != 0)
           throw InvalidArgument(what + ": face " + std::to_string(f) + " wrinkle " + std::to_string(w) + " has " +
                                 std::to_string(cp.size()) + " control points, expected 3k+1 (k >= 1)");
-        for (std::size_t i = 0; i < cp.size(); ++i)
+        // Labels may stray a little past the texture border; a point far outside is a broken file
+        // (one such point once inflated a length map to thousands of pixels).
+        const double mu = 0.25 * width, mv = 0.25 * height;
+        for (std::size_t i = 0; i < cp.size(); ++i) {
           if (!cp[i].allFinite())
             throw InvalidArgument(what + ": face " + std::to_string(f) + " wrinkle " + std::to_string(w) +
                                   " control point " + std::to_string(i) + " is not finite");
+          if (cp[i].x() < -mu || cp[i].x() > width + mu || cp[i].y() < -mv || cp[i].y() > height + mv)
+            throw InvalidArgument(what + ": face " + std::to_string(f) + " wrinkle " + std::to_string(w) +
+                                  " control point " + std::to_string(i) + " (" + std::to_string(cp[i].x()) + ", " +
+                                  std::to_string(cp[i].y()) + ") lies far outside the " + std::to_string(width) + "x" +
+                                  std::to_string(height) + " texture");
+        }
       }
     }
   }

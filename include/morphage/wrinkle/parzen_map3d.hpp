@@ -17,7 +17,7 @@
 #include "morphage/core/parallel_for.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/image/image.hpp"
-#include "morphage/core/detail/large_buffer.hpp"
+#include "morphage/core/large_buffer.hpp"
 
 #if defined(_OPENMP)
 #define MORPHAGE_PARZEN_SIMD _Pragma("omp simd")
@@ -133,8 +133,8 @@ public:
   Scalar operator()(int i, int j, int l) const noexcept { return data_[index(i, j, l)]; }
   Scalar& operator()(int i, int j, int l) noexcept { return data_[index(i, j, l)]; }
   /// All cells, [i][j][l] with l fastest.
-  const detail::LargeVector<Scalar>& data() const noexcept { return data_; }
-  detail::LargeVector<Scalar>& data() noexcept { return data_; }
+  const LargeVector<Scalar>& data() const noexcept { return data_; }
+  LargeVector<Scalar>& data() noexcept { return data_; }
   std::size_t index(int i, int j, int l) const noexcept {
     return (std::size_t(i) * std::size_t(H_) + std::size_t(j)) * std::size_t(A_) + std::size_t(l);
   }
@@ -386,7 +386,7 @@ private:
     const int r = angleRefinement(sigmaPhi_);
     const int nA = r * A;
     const std::size_t nA_sz = std::size_t(nA);
-    detail::LargeVector<float> alat(std::size_t(nu) * std::size_t(nv) * nA_sz, 0.0f);
+    LargeVector<float> alat(std::size_t(nu) * std::size_t(nv) * nA_sz, 0.0f);
     reportProgress(progress, "Parzen map: splat", 0, 4);
 
     // Splat the 2N kernel centres (sample s/2, mirrored when s is odd) with 6-point Lagrange
@@ -399,7 +399,7 @@ private:
       const Sample& x = samples[s / 2];
       return (s & 1) ? Sample{W_ - x.u, x.v, pi - x.phi} : x;
     };
-    detail::LargeVector<int> baseU(n2);
+    LargeVector<int> baseU(n2);
     for (std::size_t s = 0; s < n2; ++s) {
       const double qu = (centre(s).u - 0.5) / h;
       baseU[s] = int(std::clamp(std::floor(qu), -1e6, 1e6)) - 2 - ou;  // far centres fall off the lattice
@@ -447,7 +447,7 @@ private:
       Kfull.resize(nA_sz);
       for (int m = 0; m < nA; ++m) Kfull[std::size_t(m)] = float(scale * periodicGauss(double(m) / r * pi / A, spR));
     }
-    detail::LargeVector<float> lat(std::size_t(nu) * std::size_t(nv) * A_sz, 0.0f);
+    LargeVector<float> lat(std::size_t(nu) * std::size_t(nv) * A_sz, 0.0f);
     parallel_for(0, nu, [&](int cu) {
       for (int cv = 0; cv < nv; ++cv) {
         const float* in = &alat[(std::size_t(cu) * std::size_t(nv) + std::size_t(cv)) * nA_sz];
@@ -481,7 +481,7 @@ private:
     for (int k = 0; k <= R; ++k) g[std::size_t(k)] = float(gauss(double(k) * h, sigmaS_));
     // Convolve along v: output nodes cv in [-2, cvMax] i.e. indices [R, R + ncv).
     const int ncv = cvMax + 3, ncu = cuMax + 3;
-    detail::LargeVector<float> tv(std::size_t(nu) * std::size_t(ncv) * A_sz, 0.0f);
+    LargeVector<float> tv(std::size_t(nu) * std::size_t(ncv) * A_sz, 0.0f);
     parallel_for(0, nu, [&](int cu) {
       const float* in = &lat[std::size_t(cu) * std::size_t(nv) * A_sz];
       float* out = &tv[std::size_t(cu) * std::size_t(ncv) * A_sz];
@@ -504,7 +504,7 @@ private:
     reportProgress(progress, "Parzen map: convolve u", 2, 4);
     // Convolve along u: output nodes cu in [-2, cuMax].
     const std::size_t rowLen = std::size_t(ncv) * A_sz;
-    detail::LargeVector<float> tc(std::size_t(ncu) * rowLen, 0.0f);
+    LargeVector<float> tc(std::size_t(ncu) * rowLen, 0.0f);
     parallel_for(0, ncu, [&](int o) {
       const int c = o + R;
       float* dst = &tc[std::size_t(o) * rowLen];
@@ -539,7 +539,7 @@ private:
         for (int k = 0; k < 6; ++k) wr[std::size_t(r)][std::size_t(k)] = float(w[k]);
       }
       // Along v first: tmp[o_u][j][l], then along u into the output.
-      detail::LargeVector<float> tj(std::size_t(ncu) * std::size_t(H_) * A_sz, 0.0f);
+      LargeVector<float> tj(std::size_t(ncu) * std::size_t(H_) * A_sz, 0.0f);
       parallel_for(0, ncu, [&](int ou2) {
         for (int j = 0; j < H_; ++j) {
           const int c = j / h, r = j % h;  // nodes c-2..c+3 are indices c..c+5
@@ -573,7 +573,7 @@ private:
   int W_ = 0, H_ = 0, A_ = 0;
   double sigmaS_ = 10, sigmaPhi_ = 2;
   int h_ = 1;
-  detail::LargeVector<Scalar> data_;
+  LargeVector<Scalar> data_;
 };
 
 }  // namespace morphage

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "morphage/core/constants.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/core/random.hpp"
 #include "morphage/wrinkle/bezier_band.hpp"
@@ -246,7 +247,7 @@ private:
     Report& rep = res.report;
     rep.requested = count;
     ParzenMap3D<float> M = map_;  // probability deleted per run
-    const double pi = 3.14159265358979323846;
+    const double pi = kPi;
     const double W = map_.width(), H = map_.height();
     double maxD = 1;
     for (float d : maps_.distance) maxD = std::max(maxD, double(d));

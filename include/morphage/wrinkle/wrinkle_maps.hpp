@@ -249,8 +249,8 @@ public:
     if (!region.empty() && region.size() != n)
       throw InvalidArgument("WrinkleMaps: region map has " + std::to_string(region.size()) + " values, expected " +
                             std::to_string(n));
-    ::morphage::detail::requireFinite(distance.data(), n, "WrinkleMaps distance");
-    ::morphage::detail::requireFinite(length.data(), n, "WrinkleMaps length");
+    morphage::requireFinite(distance.data(), n, "WrinkleMaps distance");
+    morphage::requireFinite(length.data(), n, "WrinkleMaps length");
   }
 
   /// Distance from p to the segment [a, b].

@@ -15,10 +15,10 @@
 #include <string_view>
 
 #include "morphage/core/error.hpp"
+#include "morphage/core/number_text.hpp"
 
 namespace morphage {
-namespace io {
-namespace detail_text {
+namespace detail {
 
 inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
 inline bool isDigit(char c) { return c >= '0' && c <= '9'; }
@@ -136,24 +136,6 @@ inline bool parseInt(const char*& p, const char* end, std::int64_t& out) {
   return true;
 }
 
-/// Appends the shortest text that reads back to the same value (to_chars when available).
-template <class T>
-inline void appendNumber(std::string& s, T v) {
-  char buf[64];
-#if defined(__cpp_lib_to_chars) && __cpp_lib_to_chars >= 201611L
-  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
-  s.append(buf, std::size_t(r.ptr - buf));
-#else
-  const int n = std::snprintf(buf, sizeof(buf), "%.*g", std::numeric_limits<T>::max_digits10, double(v));
-  s.append(buf, std::size_t(n));
-#endif
-}
-inline void appendInt(std::string& s, std::int64_t v) {
-  char buf[24];
-  const auto r = std::to_chars(buf, buf + sizeof(buf), v);
-  s.append(buf, std::size_t(r.ptr - buf));
-}
-
 /// Lower-case extension with the dot (".obj"), or "" when the name has none.
 inline std::string extension(const std::string& path) {
   const std::size_t slash = path.find_last_of("/\\");
@@ -178,6 +160,5 @@ inline std::string excerpt(const char* b, const char* e, std::size_t maxLen = 24
   return s;
 }
 
-}  // namespace detail_text
-}  // namespace io
+}  // namespace detail
 }  // namespace morphage
