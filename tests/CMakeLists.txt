@@ -37,6 +37,13 @@ foreach(module IN LISTS MORPHAGE_TEST_MODULES)
   target_include_directories(test_${module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   if(MORPHAGE_TEST_UNITY_BUILD)
     set_target_properties(test_${module} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${MORPHAGE_TEST_UNITY_BATCH})
+    # A file that compiles stb itself (its own STB_IMAGE_IMPLEMENTATION) must stay alone.
+    foreach(src IN LISTS sources)
+      file(STRINGS ${src} own_stb REGEX "define STB_IMAGE(_WRITE)?_IMPLEMENTATION" LIMIT_COUNT 1)
+      if(own_stb)
+        set_source_files_properties(${src} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+      endif()
+    endforeach()
   endif()
   target_compile_definitions(test_${module} PRIVATE
     MORPHAGE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

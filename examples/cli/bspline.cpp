@@ -19,6 +19,18 @@ namespace {
 void run(const std::string& points, const std::string& size, int levels, int order, const std::string& out) {
   if (order != 3) throw morphage::InvalidArgument("--order " + std::to_string(order) + ": only cubic (3) is implemented");
   const auto sz = parseSize(size, 2, "--size");
+  if (levels < 1 || levels > 30) throw morphage::InvalidArgument("--levels must be in 1..30, got " + std::to_string(levels));
+  morphage::AtomicFileSet::checkWritable(out);
+  {
+    // Output grid (double), the finest control lattice (spans0 * 2^(levels-1) + 3 per side,
+    // numerator, denominator and the sum of levels) and the points.
+    const int mn = std::min(sz[0], sz[1]);
+    const double fine = std::ldexp(1.0, levels - 1);
+    const double lattice = (double(sz[0]) / mn * fine + 3) * (double(sz[1]) / mn * fine + 3);
+    const auto h = morphage::readNpyHeader(points);
+    requireMemory(8.0 * double(sz[0]) * double(sz[1]) + 3 * 8.0 * lattice + 2 * double(h.numElements) * 8.0,
+                  "bspline " + size + " with " + std::to_string(levels) + " levels");
+  }
   const auto X = morphage::readNpyMatrix<double>(points);
   if (X.cols() != 3)
     throw morphage::InvalidArgument(points + ": expected rows (u, v, value), got " + std::to_string(X.cols()) + " columns");

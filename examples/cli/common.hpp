@@ -5,10 +5,13 @@
 
 #include <morphage/core/atomic_file.hpp>
 #include <morphage/core/error.hpp>
+#include <morphage/core/memory_budget.hpp>
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cstdint>
+#include <cstdlib>
 #include <cctype>
 #include <filesystem>
 #include <sstream>
@@ -39,6 +42,32 @@ inline std::vector<int> parseSize(const std::string& s, std::size_t parts, const
                                     std::to_string(parts));
   return out;
 }
+
+/// The memory a command may plan to allocate (global --max-memory; default 75% of the RAM).
+inline std::uint64_t& memoryBudget() {
+  static std::uint64_t budget = morphage::defaultMemoryBudget();
+  return budget;
+}
+
+/// Parses "512M", "4G", "1.5G", "2T" or plain bytes for --max-memory.
+inline std::uint64_t parseMemorySize(const std::string& s) {
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  double mult = 1;
+  const std::string unit = end ? std::string(end) : std::string();
+  if (unit == "" || unit == "B") mult = 1;
+  else if (unit == "K" || unit == "KiB" || unit == "k") mult = 1024.0;
+  else if (unit == "M" || unit == "MiB") mult = 1024.0 * 1024;
+  else if (unit == "G" || unit == "GiB") mult = 1024.0 * 1024 * 1024;
+  else if (unit == "T" || unit == "TiB") mult = 1024.0 * 1024 * 1024 * 1024;
+  else mult = -1;
+  if (end == s.c_str() || mult < 0 || !(v > 0) || v * mult > 1.8e19)
+    throw morphage::InvalidArgument("--max-memory: '" + s + "' is not a size (expected e.g. 512M, 4G or bytes)");
+  return std::uint64_t(v * mult);
+}
+
+/// Refuses a job whose estimated allocation exceeds the budget (before allocating).
+inline void requireMemory(double bytes, const std::string& what) { morphage::requireMemory(bytes, memoryBudget(), what); }
 
 /// Lower-case extension with the dot (".obj"), or "" when the name has none.
 inline std::string lowerExtension(const std::string& path) {

@@ -54,6 +54,8 @@ std::pair<std::string, std::string> splitEq(const std::string& s, const std::str
 }
 
 void runFit(const FitOptions& o) {
+  morphage::AtomicFileSet::checkWritable(o.out);
+  if (!o.report.empty()) morphage::AtomicFileSet::checkWritable(o.report);
   if (!isDirectory(o.model))
     throw morphage::IOError(o.model, "--model must be a folder with mean.npy, basis.npy, stddev.npy (morphage pca build)");
   const Eigen::VectorXd stddev = morphage::readNpyVector<double>(o.model + "/stddev.npy");
@@ -125,12 +127,11 @@ void runFit(const FitOptions& o) {
     bar.draw(morphage::Progress{"fit", std::size_t(r + 1), std::size_t(A.rows())});
   }
   bar.finish();
-  if (oneD) morphage::writeNpy(o.out, out.data(), {std::size_t(k)});
-  else morphage::writeNpy(o.out, out);
-  if (!o.report.empty()) {
-    const std::string text = (oneD ? rep[0] : rep).dump(2) + "\n";
-    morphage::writeAtomically(o.report, [&](std::ostream& s) { s << text; }, false);
-  }
+  morphage::AtomicFileSet outputs;  // coefficients and report as a unit
+  if (oneD) outputs.addBytes(o.out, morphage::encodeNpy(out.data(), {std::size_t(k)}));
+  else outputs.addBytes(o.out, morphage::encodeNpy(out.data(), {std::size_t(out.rows()), std::size_t(out.cols())}));
+  if (!o.report.empty()) outputs.addBytes(o.report, (oneD ? rep[0] : rep).dump(2) + "\n");
+  outputs.commit();
 }
 
 void setupFitAttributes(CLI::App& app) {

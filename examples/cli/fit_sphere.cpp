@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -21,6 +22,11 @@ void run(const std::string& pointsPath, double radius, double weight, const std:
   o.targetRadius = radius;
   o.weight = weight;
   if (weight > 0 && !(radius > 0)) throw morphage::InvalidArgument("--weight > 0 needs a positive --radius");
+  if (radius != 0 && !(weight > 0))
+    throw morphage::InvalidArgument("--radius " + std::to_string(radius) +
+                                    " has no effect without a prior weight: give --weight > 0 as well");
+  if (!std::isfinite(radius) || !std::isfinite(weight) || radius < 0 || weight < 0)
+    throw morphage::InvalidArgument("--radius and --weight must be finite and >= 0");
   const morphage::SphereFit f = morphage::fitSphere(P, o);
   nlohmann::json j;
   j["center"] = {f.center.x(), f.center.y(), f.center.z()};

@@ -1,12 +1,18 @@
-// `morphage info FILE`: what a mesh (OBJ/PLY/OFF), a NumPy array (.npy) or an image (PNG/JPEG)
-// holds. Plain "key: value" lines (stable, e.g. `vertices: 468`, `triangles: 898`), or JSON.
+// `morphage info FILE`: what a mesh (OBJ/PLY/OFF), a NumPy array (.npy), an image (PNG/JPEG), a
+// statismo model file (.h5) or a model directory (PCA or wrinkle model) holds. Plain "key: value" lines (stable, e.g. `vertices: 468`, `triangles: 898`), or JSON.
 #include <morphage/io/image_io.hpp>
 #include <morphage/io/mesh_io.hpp>
 #include <morphage/io/npy.hpp>
+#include <morphage/model/pca_model.hpp>
+#include <morphage/wrinkle/io/wrinkle_model_io.hpp>
+#if MORPHAGE_HAVE_HDF5
+#include <morphage/model/io/statismo_hdf5.hpp>
+#endif
 
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -18,13 +24,19 @@ namespace {
 
 using namespace morphage_cli;  // common.hpp helpers
 
-enum class Kind { Mesh, Npy, Image };
+enum class Kind { Mesh, Npy, Image, Statismo, ModelDir };
 
 Kind detectKind(const std::string& path) {
+  if (isDirectory(path)) {
+    if (std::filesystem::exists(path + "/mean.npy") || std::filesystem::exists(path + "/meta.json")) return Kind::ModelDir;
+    throw morphage::InvalidArgument("info: " + path + " is a folder but neither a PCA model directory (mean.npy) nor a "
+                                    "wrinkle model directory (meta.json)");
+  }
   if (morphage::isMeshPath(path)) return Kind::Mesh;
   const std::string ext = lowerExtension(path);
   if (ext == ".npy") return Kind::Npy;
   if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") return Kind::Image;
+  if (ext == ".h5" || ext == ".hdf5" || ext == ".hdf") return Kind::Statismo;
   // Unknown extension: look at the first bytes.
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw morphage::IOError(path, "cannot open for reading");
@@ -132,17 +144,86 @@ void infoImage(const std::string& path, bool json) {
             << "bit depth: " << info.bitDepth << "\n";
 }
 
+/// Components, dimension and variance of a PCA model (statismo group or model directory).
+nlohmann::json modelSummary(const morphage::PCAModel<double>& m) {
+  nlohmann::json j;
+  j["dimension"] = m.dimension();
+  j["components"] = m.numComponents();
+  j["noise_variance"] = double(m.noiseVariance());
+  const double kept = double(m.stddev().squaredNorm());
+  j["kept_variance"] = kept;
+  j["largest_stddev"] = m.numComponents() ? double(m.stddev()(0)) : 0.0;
+  return j;
+}
+
+void printJsonOrLines(const nlohmann::json& j, bool json) {
+  if (json) {
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  for (auto it = j.begin(); it != j.end(); ++it)
+    std::cout << it.key() << ": " << (it->is_string() ? it->get<std::string>() : it->dump()) << "\n";
+}
+
+void infoStatismo(const std::string& path, bool json) {
+#if MORPHAGE_HAVE_HDF5
+  nlohmann::json j;
+  j["file"] = path;
+  j["kind"] = "statismo";
+  nlohmann::json models = nlohmann::json::object();
+  for (const auto& g : morphage::statismoGroups(path)) {
+    const auto sm = morphage::readStatismoModel<double>(path, g);
+    nlohmann::json mj = modelSummary(sm.model);
+    mj["points"] = sm.points.rows();
+    mj["triangles"] = sm.cells.rows();
+    models[g.empty() ? "/" : g] = mj;
+  }
+  if (models.empty()) throw morphage::ParseError(path, -1, -1, "an HDF5 file without a statismo model");
+  j["models"] = models;
+  printJsonOrLines(j, json);
+#else
+  (void)json;
+  throw morphage::InvalidArgument(path + ": this morphage was built without HDF5 support");
+#endif
+}
+
+void infoModelDir(const std::string& path, bool json) {
+  nlohmann::json j;
+  j["file"] = path;
+  if (std::filesystem::exists(path + "/meta.json")) {
+    const auto m = morphage::loadWrinkleModel(path);
+    j["kind"] = "wrinkle model";
+    j["size"] = {m.occurrence.width(), m.occurrence.height(), m.occurrence.angles()};
+    j["sigma_s"] = m.occurrence.sigmaS();
+    j["sigma_phi"] = m.occurrence.sigmaPhi();
+    j["regions"] = m.maps.regionNames;
+    j["count_mean_at_40_60_80"] = {m.count.mean(40), m.count.mean(60), m.count.mean(80)};
+  } else {
+    const auto mean = morphage::readNpyVector<double>(path + "/mean.npy");
+    const auto basis = morphage::readNpyMatrix<double>(path + "/basis.npy");
+    const auto sd = morphage::readNpyVector<double>(path + "/stddev.npy");
+    if (basis.rows() != mean.size() || basis.cols() != sd.size())
+      throw morphage::ParseError(path, -1, -1, "mean.npy, basis.npy and stddev.npy disagree in size");
+    const morphage::PCAModel<double> m(mean, basis, sd);
+    j["kind"] = "pca model";
+    for (auto& [k, v] : modelSummary(m).items()) j[k] = v;
+  }
+  printJsonOrLines(j, json);
+}
+
 void setupInfo(CLI::App& app) {
-  auto* cmd = app.add_subcommand("info", "Print what a mesh (.obj .ply .off), NumPy array (.npy) or image (.png .jpg) holds");
+  auto* cmd = app.add_subcommand("info", "Print what a mesh (.obj .ply .off), NumPy array (.npy), image (.png .jpg), statismo model (.h5) or model directory holds");
   auto file = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
-  cmd->add_option("FILE", *file, "mesh, .npy or image file")->required();
+  cmd->add_option("FILE", *file, "mesh, .npy, image, .h5 file or model directory")->required();
   cmd->add_flag("--json", *json, "print JSON instead of key: value lines");
   cmd->callback([file, json] {
     switch (detectKind(*file)) {
       case Kind::Mesh: infoMesh(*file, *json); break;
       case Kind::Npy: infoNpy(*file, *json); break;
       case Kind::Image: infoImage(*file, *json); break;
+      case Kind::Statismo: infoStatismo(*file, *json); break;
+      case Kind::ModelDir: infoModelDir(*file, *json); break;
     }
   });
 }

@@ -40,7 +40,9 @@ std::vector<double> parseStiffness(const std::string& s) {
 }
 
 void run(const std::string& templPath, const std::string& targetPath, const std::string& outPath,
-         const std::string& landmarksPath, const std::string& stiffness, const std::string& reportPath, bool quiet) {
+         const std::string& landmarksPath, const std::string& stiffness, const std::string& reportPath, bool quiet, bool strict) {
+  morphage::AtomicFileSet::checkWritable(outPath);  // before the long work
+  if (!reportPath.empty()) morphage::AtomicFileSet::checkWritable(reportPath);
   const auto templ = morphage::readMesh<double>(templPath);
   const auto target = morphage::readMesh<double>(targetPath);
   if (templ.numFaces() == 0) throw morphage::InvalidArgument(templPath + ": the template has no triangles");
@@ -57,8 +59,19 @@ void run(const std::string& templPath, const std::string& targetPath, const std:
   morphage::TriangleMesh<double> out = templ;  // topology, UVs, texture name
   out.vertices = res.vertices;
   out.normals.resize(0, 3);  // stale after the deformation
-  morphage::writeMesh(outPath, out);
   const auto& r = res.report;
+  if (strict && !r.converged) {
+    std::string why;
+    for (const auto& l : r.levels)
+      if (!l.converged) {
+        why = "level with stiffness " + std::to_string(l.stiffness) + " matched " +
+              std::to_string(int(100 * l.matchedFraction)) + "% of the vertices";
+        break;
+      }
+    throw morphage::NumericalError("nicp --strict: the registration did not converge (" + why + "); nothing written");
+  }
+  // The report first, then the mesh; a failing mesh write takes the report back, so the two
+  // outputs exist together or not at all.
   if (!reportPath.empty()) {
     nlohmann::json j;
     j["template"] = templPath;
@@ -81,6 +94,12 @@ void run(const std::string& templPath, const std::string& targetPath, const std:
     j["levels"] = levels;
     morphage::writeAtomically(reportPath, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
   }
+  try {
+    morphage::writeMesh(outPath, out);
+  } catch (...) {
+    if (!reportPath.empty()) std::remove(reportPath.c_str());
+    throw;
+  }
   if (!quiet)
     std::fprintf(stderr, "nicp: %zu vertices onto %zu, %d iterations in %.2f s, mean distance %.4g\n", templ.numVertices(),
                  target.numVertices(), r.iterations, r.seconds, r.meanDistance);
@@ -92,6 +111,7 @@ void setup(CLI::App& app) {
   auto target = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto landmarks = std::make_shared<std::string>();
+  auto strict = std::make_shared<bool>(false);
   auto stiffness = std::make_shared<std::string>("50,20,5,2,0.8,0.5,0.35,0.2");
   auto report = std::make_shared<std::string>();
   auto quiet = std::make_shared<bool>(false);
@@ -102,7 +122,8 @@ void setup(CLI::App& app) {
   c->add_option("--stiffness", *stiffness, "decreasing stiffness schedule, comma separated")->capture_default_str();
   c->add_option("--report", *report, "per-level report as JSON");
   c->add_flag("--quiet", *quiet, "no progress bar");
-  c->callback([=] { run(*templ, *target, *out, *landmarks, *stiffness, *report, *quiet); });
+  c->add_flag("--strict", *strict, "fail (exit 1, nothing written) unless every level converged with enough matches");
+  c->callback([=] { run(*templ, *target, *out, *landmarks, *stiffness, *report, *quiet, *strict); });
 }
 
 }  // namespace

@@ -20,9 +20,20 @@ namespace {
 void run(const std::string& curves, int pointsPerCurve, const std::string& points, const std::string& size,
          double sigmaS, double sigmaPhi, bool exact, const std::string& out) {
   const auto sz = parseSize(size, 3, "--size");
+  morphage::AtomicFileSet::checkWritable(out);
+  if (pointsPerCurve < 2 || pointsPerCurve > 100000)
+    throw morphage::InvalidArgument("--points-per-curve must be in 2..100000, got " + std::to_string(pointsPerCurve));
+  // The map (float) and the fast path's lattice and convolution buffers (about three maps).
+  const double cells = double(sz[0]) * double(sz[1]) * double(sz[2]);
+  requireMemory(4.0 * 4.0 * cells, "parzen " + size);
   std::vector<morphage::ParzenMap3D<float>::Sample> samples;
   if (!curves.empty()) {
-    samples = morphage::occurrenceSamples(morphage::readLabeledCurves(curves), pointsPerCurve);
+    const morphage::LabeledCurveSet set = morphage::readLabeledCurves(curves);
+    if (set.width > sz[0] || set.height > sz[1])
+      std::fprintf(stderr, "parzen: warning: the curves' texture is %dx%d, the grid %dx%d: curves beyond the grid only "
+                   "contribute their kernels' tails\n", set.width, set.height, sz[0], sz[1]);
+    requireMemory(24.0 * double(set.numWrinkles()) * pointsPerCurve, "parzen samples");
+    samples = morphage::occurrenceSamples(set, pointsPerCurve);
   } else {
     const auto X = morphage::readNpyMatrix<double>(points);
     if (X.rows() > 0 && X.cols() != 3)
@@ -39,10 +50,10 @@ void run(const std::string& curves, int pointsPerCurve, const std::string& point
   bar.finish();
   morphage::writeNpy(out, map.data().data(), {std::size_t(sz[0]), std::size_t(sz[1]), std::size_t(sz[2])});
   std::fprintf(stderr, "parzen: %zu points (x2 mirrored) -> %dx%dx%d in %.3f s (%s", samples.size(), sz[0], sz[1],
-               sz[2], secs, exact ? "exact" : "fast");
-  if (!exact)
-    std::fprintf(stderr, ", lattice spacing %d, error bound %.1e of the maximum", map.fastSpacing(),
-                 morphage::ParzenMap3D<float>::fastErrorBound(sigmaS, map.fastSpacing(), sigmaPhi));
+               sz[2], secs, map.usedExact() ? (exact ? "exact" : "exact: the fast path cannot meet its bound here") : "fast");
+  const double bound = morphage::ParzenMap3D<float>::fastErrorBound(sigmaS, map.fastSpacing(), sigmaPhi);
+  if (map.usedExact()) std::fprintf(stderr, ", error bound %.1e of the maximum", bound);
+  else std::fprintf(stderr, ", lattice spacing %d, error bound %.1e of the maximum", map.fastSpacing(), bound);
   std::fprintf(stderr, ")\n");
 }
 

@@ -26,6 +26,9 @@
 #include <memory>
 #include <string>
 
+#include <morphage/io/mesh_io.hpp>
+#include <morphage/geometry/triangle_mesh.hpp>
+
 #include "command.hpp"
 #include "common.hpp"
 #include "progress_bar.hpp"
@@ -42,8 +45,15 @@ bool endsWith(const std::string& s, const std::string& suffix) {
 }
 bool isHdf5Path(const std::string& p) { return endsWith(p, ".h5") || endsWith(p, ".hdf5") || endsWith(p, ".hdf"); }
 
-void writeModelDir(const Model& model, const std::string& dir, bool unbiased) {
-  makeDirectory(dir);
+void writeModelFiles(const Model& model, const std::string& dir, bool unbiased);
+
+void writeModelDir(const Model& model, const std::string& outDir, bool unbiased) {
+  // Built in a temporary folder and swapped in: an existing model directory is replaced as a
+  // whole, never left with a mix of old and new files.
+  morphage::writeDirectoryAtomically(outDir, [&](const std::string& dir) { writeModelFiles(model, dir, unbiased); });
+}
+
+void writeModelFiles(const Model& model, const std::string& dir, bool unbiased) {
   const std::size_t n = std::size_t(model.dimension()), k = std::size_t(model.numComponents());
   morphage::writeNpy(dir + "/mean.npy", model.mean());
   // The basis is column-major in memory: store it as a Fortran-order (n, k) array, which numpy
@@ -104,6 +114,9 @@ struct BuildArgs {
 struct ProjectArgs {
   std::string model, group, samples, out;
 };
+struct InstanceArgs {
+  std::string model, group, coefficients, templ, outDir, prefix = "instance_";
+};
 struct SampleArgs {
   std::string model, group, out;
   long count = 1;
@@ -122,14 +135,20 @@ void setupPca(CLI::App& app) {
   outDir->excludes(out);
   build->add_option("--group", b->group, "HDF5 group prefix, e.g. shape (Basel Face Model 2017 layout)")->needs(out);
   auto* comps = build->add_option("--components", b->components, "keep at most K components")->check(CLI::PositiveNumber);
-  auto* var = build->add_option("--variance", b->variance, "keep the fewest components explaining this fraction (0, 1]")
-                  ->check(CLI::Range(0.0, 1.0));
+  auto* var = build->add_option("--variance", b->variance, "keep the fewest components explaining this fraction (0, 1]");
   comps->excludes(var);
   build->add_flag("--unbiased", b->unbiased, "normalise the covariance by 1/(m-1) (statismo, BFM) instead of 1/m");
   build->add_flag("--quiet", b->quiet, "no progress bar");
-  build->callback([b]() {
+  build->callback([b, build]() {
     if (b->outDir.empty() && b->out.empty()) throw morphage::InvalidArgument("pca build: give --out-dir D or --out model.h5");
-    if (b->variance < 0 || (b->variance == 0 && false)) throw morphage::InvalidArgument("pca build: bad --variance");
+    if (!b->out.empty()) morphage::AtomicFileSet::checkWritable(b->out);  // before the long work
+    if (!b->outDir.empty() && std::filesystem::exists(b->outDir) && !std::filesystem::is_directory(b->outDir))
+      throw morphage::IOError(b->outDir, "exists and is not a directory");
+    if (build->count("--variance") && !(b->variance > 0 && b->variance <= 1))
+      throw morphage::InvalidArgument("pca build: --variance must be a fraction in (0, 1], got " + std::to_string(b->variance));
+    if (const auto h = morphage::readNpyHeader(b->samples); h.shape.size() != 2)
+      throw morphage::InvalidArgument(b->samples + ": expected a 2-D array (m samples x n values), got " +
+                                      std::to_string(h.shape.size()) + "-D");
     // Samples as the columns of an n x m matrix: the file's own layout, read without a copy; the
     // build then computes the basis into the same memory.
     Eigen::MatrixXd X = morphage::readNpyTransposed<double>(b->samples);
@@ -141,6 +160,9 @@ void setupPca(CLI::App& app) {
     opt.progress = bar.callback();
     const Model model = Model::buildFromColumnsInPlace(X, opt);
     bar.finish();
+    if (model.numComponents() == 0)
+      throw morphage::NumericalError("pca build: " + b->samples + " has no variance (all samples are equal): a model "
+                                     "without components would explain nothing");
     if (!b->outDir.empty()) {
       writeModelDir(model, b->outDir, b->unbiased);
     } else {
@@ -176,6 +198,8 @@ void setupPca(CLI::App& app) {
   samp->add_option("--out", s->out, "N x n .npy")->required();
   samp->callback([s]() {
     const Model model = loadModel(s->model, s->group);
+    morphage_cli::requireMemory(2 * 8.0 * double(s->count) * double(model.dimension()),
+                                "pca sample --count " + std::to_string(s->count));
     morphage::Random rng(s->seed);
     RowMatrix Y(s->count, model.dimension());
     for (long i = 0; i < s->count; ++i) Y.row(i) = model.sample(rng).transpose();
@@ -183,6 +207,57 @@ void setupPca(CLI::App& app) {
   });
 }
 
+/// `pca instance`: one mesh per row of coefficients (the inverse of `pca project`), with the
+/// template's faces and UVs; written as a unit into --out-dir.
+void runInstance(const InstanceArgs& a) {
+  const Model model = loadModel(a.model, a.group);
+  const RowMatrix C = morphage::readNpyMatrix<double>(a.coefficients);
+  if (C.cols() != model.numComponents())
+    throw morphage::InvalidArgument(a.coefficients + ": " + std::to_string(C.cols()) + " coefficients per row, the model has " +
+                                    std::to_string(model.numComponents()) + " components");
+  morphage::TriangleMesh<double> templ = morphage::readMesh<double>(a.templ);
+  if (3 * templ.numVertices() != std::size_t(model.dimension()))
+    throw morphage::InvalidArgument(a.templ + ": " + std::to_string(templ.numVertices()) + " vertices (x3 = " +
+                                    std::to_string(3 * templ.numVertices()) + "), the model's dimension is " +
+                                    std::to_string(model.dimension()));
+  const int digits = std::max(4, int(std::to_string(std::max<Eigen::Index>(C.rows() - 1, 0)).size()));
+  const std::string ext = lowerExtension(a.templ) == ".ply" || lowerExtension(a.templ) == ".off" ? lowerExtension(a.templ) : ".obj";
+  std::vector<morphage::TriangleMesh<double>> meshes;
+  for (Eigen::Index i = 0; i < C.rows(); ++i) {
+    const Eigen::VectorXd v = model.instance(C.row(i).transpose());
+    morphage::TriangleMesh<double> m = templ;
+    using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+    m.vertices = Eigen::Map<const Rows3>(v.data(), templ.vertices.rows(), 3);
+    m.normals.resize(0, 3);  // the template's normals do not belong to the new shape
+    meshes.push_back(std::move(m));
+  }
+  morphage::writeDirectoryAtomically(a.outDir, [&](const std::string& dir) {
+    for (std::size_t i = 0; i < meshes.size(); ++i) {
+      std::string id = std::to_string(i);
+      id.insert(0, std::size_t(std::max(0, digits - int(id.size()))), '0');
+      morphage::writeMesh(dir + "/" + a.prefix + id + ext, meshes[i]);
+    }
+  });
+  std::fprintf(stderr, "pca instance: %lld meshes of %zu vertices -> %s\n", static_cast<long long>(C.rows()),
+               templ.numVertices(), a.outDir.c_str());
+}
+
+void setupPcaInstance(CLI::App& app) {
+  CLI::App* pca = app.get_subcommand("pca");
+  auto a = std::make_shared<InstanceArgs>();
+  auto* inst = pca->add_subcommand("instance", "meshes mean + U diag(sigma) alpha, one per row of --coefficients (inverse of project)");
+  inst->add_option("--model", a->model, "model directory or statismo .h5 file")->required()->check(CLI::ExistingPath);
+  inst->add_option("--group", a->group, "HDF5 group prefix (shape, color, expression)");
+  inst->add_option("--coefficients", a->coefficients, "p x k .npy, alpha in standard deviations (as pca project writes)")
+      ->required()->check(CLI::ExistingFile);
+  inst->add_option("--template", a->templ, "mesh whose faces and UVs the instances take (.obj, .ply, .off)")
+      ->required()->check(CLI::ExistingFile);
+  inst->add_option("--out-dir", a->outDir, "folder for instance_0000.obj, ... (replaced as a whole)")->required();
+  inst->add_option("--prefix", a->prefix, "file name prefix")->capture_default_str();
+  inst->callback([a]() { runInstance(*a); });
+}
+
 MORPHAGE_CLI_COMMAND(setupPca);
+MORPHAGE_CLI_COMMAND(setupPcaInstance);
 
 }  // namespace

@@ -1,6 +1,6 @@
 // A progress bar on stderr for long subcommands: pass bar.callback() wherever the library takes
-// a morphage::ProgressCallback. Redraws at most ~10 times a second; on a non-terminal it prints
-// one line per stage and per 10% instead of carriage returns.
+// a morphage::ProgressCallback. Redraws at most ~10 times a second; on a non-terminal (a log
+// file, a job runner) it prints one start line and one end line with the time instead.
 #pragma once
 
 #include <morphage/core/progress.hpp>
@@ -41,8 +41,10 @@ public:
       else
         std::fprintf(stderr, "\r%s %s (%zu)\x1b[K", label_.c_str(), p.stage.c_str(), p.done);
       drawn_ = true;
-    } else if (p.stage != stage_ || decile != lastDecile_) {
-      std::fprintf(stderr, "%s: %s %d%%\n", label_.c_str(), p.stage.c_str(), p.total ? int(100 * p.fraction()) : 0);
+    } else if (!started_) {
+      std::fprintf(stderr, "%s: started\n", label_.c_str());
+      started_ = true;
+      start_ = now;
     }
     std::fflush(stderr);
     stage_ = p.stage;
@@ -52,12 +54,16 @@ public:
 
   void finish() {
     if (drawn_ && tty_) std::fprintf(stderr, "\n");
-    drawn_ = false;
+    if (started_ && !tty_)
+      std::fprintf(stderr, "%s: finished in %.2f s\n", label_.c_str(),
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
+    drawn_ = started_ = false;
   }
 
 private:
   std::string label_, stage_;
-  bool enabled_, tty_, drawn_ = false;
+  bool enabled_, tty_, drawn_ = false, started_ = false;
+  std::chrono::steady_clock::time_point start_{};
   int lastDecile_ = -2;
   std::chrono::steady_clock::time_point lastDraw_{};
 };

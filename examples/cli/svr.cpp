@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -26,7 +27,8 @@ struct SvrOptions {
   std::uint64_t seed = 0;
   std::string cRange = "-5:15:2", gammaRange = "3:-15:-2", nuList = "0.5";
   std::string precision = "float";
-  bool quiet = false;
+  std::string gridOut;
+  bool quiet = false, trainBest = false;
 };
 
 /// "start:stop:step" (log2 exponents, stop included as in LIBSVM's grid.py) or a single value.
@@ -84,6 +86,11 @@ void runTrain(const SvrOptions& o) {
   p.C = o.c;
   p.gamma = o.gamma;
   p.eps = o.eps;
+  if (!(o.gamma > 0) || !std::isfinite(o.gamma))
+    throw morphage::InvalidArgument("--gamma must be a positive number (K = exp(-gamma |a-b|^2)), got " + std::to_string(o.gamma));
+  if (!(o.nu > 0 && o.nu <= 1)) throw morphage::InvalidArgument("--nu must be in (0, 1], got " + std::to_string(o.nu));
+  if (!(o.c > 0) || !std::isfinite(o.c)) throw morphage::InvalidArgument("--c must be a positive number, got " + std::to_string(o.c));
+  if (!(o.eps > 0) || !std::isfinite(o.eps)) throw morphage::InvalidArgument("--eps must be a positive number, got " + std::to_string(o.eps));
   if (o.precision == "float") p = p.roundedToFloat();
   else if (o.precision != "double")
     throw morphage::InvalidArgument("--param-precision: expected float or double, got '" + o.precision + "'");
@@ -108,6 +115,11 @@ void runGrid(const SvrOptions& o) {
   morphage::NuSVRParams base;
   base.eps = o.eps;
   morphage_cli::ProgressBar bar("svr grid", !o.quiet);
+  if (o.trainBest) morphage::AtomicFileSet::checkWritable(o.out);
+  if (!o.gridOut.empty()) {
+    if (!o.trainBest) throw morphage::InvalidArgument("--grid-out goes with --train-best (without it the grid is --out)");
+    morphage::AtomicFileSet::checkWritable(o.gridOut);
+  }
   const auto res = morphage::gridSearchNuSVR(X, y, cs, gs, nus, o.folds, o.seed, base, bar.callback());
   bar.finish();
   nlohmann::json j;
@@ -126,7 +138,23 @@ void runGrid(const SvrOptions& o) {
   for (const auto& c : res.cells) j["cells"].push_back(cell(c));
   j["best"] = cell(res.cells[res.best]);
   const std::string text = j.dump(2) + "\n";
-  morphage::writeAtomically(o.out, [&](std::ostream& s) { s << text; }, false);
+  // --train-best: --out is the model trained on all data with the best cell, the grid goes to
+  // --grid-out (optional); both are written as a unit.
+  morphage::AtomicFileSet outputs;
+  if (o.trainBest) {
+    const auto& b = res.cells[res.best];
+    morphage::NuSVRParams p = base;
+    p.nu = b.nu;
+    p.C = b.C;
+    p.gamma = b.gamma;
+    morphage::NuSVRReport rep;
+    const auto model = morphage::trainNuSVR(X, y, p, &rep);
+    outputs.addBytes(o.out, morphage::formatLibsvmModel(model));
+    if (!o.gridOut.empty()) outputs.addBytes(o.gridOut, text);
+  } else {
+    outputs.addBytes(o.out, text);
+  }
+  outputs.commit();
   if (!o.quiet) {
     const auto& b = res.cells[res.best];
     std::fprintf(stderr, "svr grid: best log2c %g log2g %g nu %g: mse %.6g, correlation %.4f\n", b.log2C, b.log2Gamma,
@@ -162,8 +190,10 @@ void runPredict(const SvrOptions& o) {
       }
     }
   }
-  morphage::writeNpy(o.out, v.data(), {std::size_t(v.size())});
-  if (!o.grad.empty()) morphage::writeNpy(o.grad, G);
+  morphage::AtomicFileSet outputs;  // predictions and gradients as a unit
+  outputs.addBytes(o.out, morphage::encodeNpy(v.data(), {std::size_t(v.size())}));
+  if (!o.grad.empty()) outputs.addBytes(o.grad, morphage::encodeNpy(G.data(), {std::size_t(G.rows()), std::size_t(G.cols())}));
+  outputs.commit();
 }
 
 void setupSvr(CLI::App& app) {
@@ -195,7 +225,9 @@ void setupSvr(CLI::App& app) {
   grid->add_option("--gamma-range", opt->gammaRange, "log2(gamma) as start:stop:step (grid.py's -log2g)")->capture_default_str();
   grid->add_option("--nu", opt->nuList, "nu values, comma-separated")->capture_default_str();
   grid->add_option("--eps", opt->eps, "stopping tolerance")->capture_default_str();
-  grid->add_option("--out", opt->out, "grid.json with mse and correlation per cell")->required();
+  grid->add_option("--out", opt->out, "grid.json with mse and correlation per cell (with --train-best: the model)")->required();
+  grid->add_flag("--train-best", opt->trainBest, "train on all data with the best cell and write that LIBSVM model to --out");
+  grid->add_option("--grid-out", opt->gridOut, "with --train-best: where the grid.json goes");
   grid->add_flag("--quiet", opt->quiet, "no progress or summary");
   grid->callback([opt] { runGrid(*opt); });
 

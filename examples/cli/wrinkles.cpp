@@ -5,6 +5,7 @@
 #include <morphage/core/atomic_file.hpp>
 #include <morphage/io/image_io.hpp>
 #include <morphage/io/npy.hpp>
+#include <morphage/synth/synthetic_curves.hpp>
 #include <morphage/wrinkle/constellation_picture.hpp>
 #include <morphage/wrinkle/rejection_wrinkle_sampler.hpp>
 #include <morphage/wrinkle/io/labeled_curves_json.hpp>
@@ -32,6 +33,14 @@ void train(const std::string& curves, const std::string& size, double sigmaS, do
     throw morphage::InvalidArgument("--size " + size + ": W x H must equal the curves' texture_size " +
                                     std::to_string(set.width) + "x" + std::to_string(set.height));
   if (set.numWrinkles() == 0) throw morphage::InvalidArgument(curves + ": no wrinkles to train on");
+  if (points < 2 || points > 100000)
+    throw morphage::InvalidArgument("--points-per-curve must be in 2..100000, got " + std::to_string(points));
+  if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
+    throw morphage::IOError(out, "exists and is not a directory");
+  // Occurrence map plus the fast path's buffers, distance/length/region maps, the samples.
+  requireMemory(16.0 * double(sz[0]) * sz[1] * sz[2] + 12.0 * double(sz[0]) * sz[1] +
+                    24.0 * double(set.numWrinkles()) * points,
+                "wrinkles train " + size);
   morphage::WrinkleModel::Options opt;
   opt.angles = sz[2];
   opt.sigmaS = sigmaS;
@@ -54,37 +63,87 @@ void train(const std::string& curves, const std::string& size, double sigmaS, do
 
 namespace {
 
-void sample(const std::string& modelDir, double age, std::uint64_t seed, const std::string& out, const std::string& png,
-            const std::string& include, long maxAttempts, double separation) {
-  if (!std::isfinite(age) || age < 0 || age > 200) throw morphage::InvalidArgument("--age must be in [0, 200]");
-  const morphage::WrinkleModel model = morphage::loadWrinkleModel(modelDir);
+struct SampleArgs {
+  std::string model, out, png, include, ages;
+  double age = -1, separation = 1.0;
+  std::uint64_t seed = 0;
+  long maxAttempts = morphage::RejectionWrinkleSampler::Options().maxAttempts;
+  bool quiet = false;
+};
+
+std::vector<double> parseAges(const std::string& s) {
+  std::vector<double> out;
+  std::stringstream ss(s);
+  for (std::string tok; std::getline(ss, tok, ',');) {
+    char* end = nullptr;
+    const double a = std::strtod(tok.c_str(), &end);
+    if (tok.empty() || end != tok.c_str() + tok.size() || !std::isfinite(a) || a < 0 || a > 150)
+      throw morphage::InvalidArgument("--ages: '" + tok + "' is not an age in [0, 150] (expected e.g. 40,60,80)");
+    out.push_back(a);
+  }
+  if (out.empty()) throw morphage::InvalidArgument("--ages: no ages given");
+  return out;
+}
+
+morphage::LabeledWrinkle toLabeled(const morphage::RejectionWrinkleSampler::Wrinkle& w, const morphage::BezierBand<double>& curve,
+                                   std::size_t index) {
+  morphage::LabeledWrinkle lw;
+  lw.id = "w" + std::to_string(index);
+  lw.region = w.region;
+  for (const auto& p : curve.controlPoints()) lw.controlPoints.push_back(p);
+  lw.probability = w.probability;
+  return lw;
+}
+
+void sample(const SampleArgs& a) {
+  const bool nested = !a.ages.empty();
+  if (nested == (a.age >= 0)) throw morphage::InvalidArgument("wrinkles sample: give exactly one of --age A or --ages A1,A2,...");
+  if (!nested && (!std::isfinite(a.age) || a.age > 150)) throw morphage::InvalidArgument("--age must be in [0, 150]");
+  if (nested && !a.include.empty()) throw morphage::InvalidArgument("--include goes with --age, not --ages");
+  if (a.maxAttempts < 1) throw morphage::InvalidArgument("--max-attempts must be >= 1, got " + std::to_string(a.maxAttempts));
+  morphage::AtomicFileSet::checkWritable(a.out);
+  if (!a.png.empty()) morphage::AtomicFileSet::checkWritable(a.png);
+  const std::vector<double> ages = nested ? parseAges(a.ages) : std::vector<double>{a.age};
+  const morphage::WrinkleModel model = morphage::loadWrinkleModel(a.model);
   morphage::RejectionWrinkleSampler::Options opt;
-  if (maxAttempts > 0) opt.maxAttempts = maxAttempts;
-  opt.separation = separation;
+  opt.maxAttempts = a.maxAttempts;
+  opt.separation = a.separation;
   std::vector<morphage::BezierBand<double>> user;
-  if (!include.empty()) {
-    const morphage::LabeledCurveSet inc = morphage::readLabeledCurves(include);
+  if (!a.include.empty()) {
+    const morphage::LabeledCurveSet inc = morphage::readLabeledCurves(a.include);
     for (const auto& f : inc.faces)
       for (const auto& w : f.wrinkles) user.push_back(w.curve());
   }
   const morphage::RejectionWrinkleSampler sampler(model.occurrence, model.maps, model.count, opt);
-  const auto res = sampler.sample(age, seed, user);
+  morphage::RejectionWrinkleSampler::Result res;
   morphage::LabeledCurveSet set;
   set.width = model.maps.width;
   set.height = model.maps.height;
-  morphage::LabeledFace face;
-  face.age = age;
-  for (const auto& w : res.wrinkles) {
-    morphage::LabeledWrinkle lw;
-    lw.region = w.region;
-    for (const auto& p : w.curve.controlPoints()) lw.controlPoints.push_back(p);
-    lw.probability = w.probability;
-    face.wrinkles.push_back(std::move(lw));
+  std::vector<morphage::BezierBand<double>> pictured;  // the oldest constellation
+  if (nested) {
+    const auto prog = sampler.sampleNested(ages, a.seed);
+    res = prog.oldest;
+    for (std::size_t i = 0; i < ages.size(); ++i) {
+      morphage::LabeledFace face;
+      char id[32];
+      std::snprintf(id, sizeof id, "age_%g", ages[i]);
+      face.id = id;
+      face.age = ages[i];
+      for (int w = 0; w < prog.counts[i]; ++w)
+        face.wrinkles.push_back(toLabeled(res.wrinkles[std::size_t(w)], prog.curves[i][std::size_t(w)], std::size_t(w)));
+      set.faces.push_back(std::move(face));
+    }
+  } else {
+    res = sampler.sample(a.age, a.seed, user);
+    morphage::LabeledFace face;
+    face.age = a.age;
+    for (std::size_t w = 0; w < res.wrinkles.size(); ++w) face.wrinkles.push_back(toLabeled(res.wrinkles[w], res.wrinkles[w].curve, w));
+    set.faces.push_back(std::move(face));
   }
-  set.faces.push_back(std::move(face));
+  for (const auto& w : res.wrinkles) pictured.push_back(w.curve);
   const auto& r = res.report;
   morphage::JsonValue sampling = morphage::JsonValue::object();
-  sampling.set("seed", seed);
+  sampling.set("seed", a.seed);
   sampling.set("requested", r.requested);
   sampling.set("accepted", r.accepted);
   sampling.set("user_wrinkles", r.userWrinkles);
@@ -97,21 +156,25 @@ void sample(const std::string& modelDir, double age, std::uint64_t seed, const s
   sampling.set("reached_count", r.reachedCount);
   sampling.set("max_length_tolerance_used", r.maxToleranceUsed);
   sampling.set("separation", opt.separation);
+  sampling.set("nested", nested);
   morphage::JsonValue extra = morphage::JsonValue::object();
   extra.set("sampling", sampling);
-  // Both outputs are prepared before either is written.
-  morphage::Image<std::uint8_t> img;
-  if (!png.empty()) {
-    img = morphage::ConstellationPicture::densityBackground(model.occurrence);
-    std::vector<morphage::BezierBand<double>> curves;
-    for (const auto& w : res.wrinkles) curves.push_back(w.curve);
-    morphage::ConstellationPicture::draw(img, curves, &model.maps, opt.separation);
+  morphage::AtomicFileSet outputs;  // curves and picture as a unit
+  outputs.addBytes(a.out, morphage::toJson(morphage::labeledCurvesToJson(set, extra), 1) + "\n");
+  if (!a.png.empty()) {
+    morphage::Image<std::uint8_t> img = morphage::ConstellationPicture::densityBackground(model.occurrence);
+    morphage::ConstellationPicture::draw(img, pictured, &model.maps, opt.separation);
+    outputs.addBytes(a.png, morphage::encodePNG(img.view()));
   }
-  morphage::writeLabeledCurves(out, set, extra);
-  if (!png.empty()) morphage::writePNG(png, img);
+  outputs.commit();
   if (!r.reachedCount)
     std::fprintf(stderr, "wrinkles sample: warning: %d of %d wrinkles after %ld attempts (bound reached)\n",
                  int(res.wrinkles.size()), r.requested, r.attempts);
+  if (!a.quiet) {
+    std::string counts;
+    for (const auto& f : set.faces) counts += (counts.empty() ? "" : ", ") + std::to_string(f.wrinkles.size());
+    std::fprintf(stderr, "wrinkles sample: %s wrinkles -> %s\n", counts.c_str(), a.out.c_str());
+  }
 }
 
 void setup(CLI::App& app) {
@@ -133,24 +196,49 @@ void setup(CLI::App& app) {
   t->add_option("--out", *out, "model directory")->required();
   t->callback([=] { train(*curves, *size, *sigmaS, *sigmaPhi, *points, *out); });
 
-  auto* s = w->add_subcommand("sample", "Sample an age-dependent wrinkle constellation (Algorithm 3)");
-  auto model = std::make_shared<std::string>();
-  auto age = std::make_shared<double>(0);
-  auto seed = std::make_shared<std::uint64_t>(0);
-  auto sout = std::make_shared<std::string>();
-  auto png = std::make_shared<std::string>();
-  auto include = std::make_shared<std::string>();
-  auto maxAttempts = std::make_shared<long>(0);
-  auto separation = std::make_shared<double>(1.0);
-  s->add_option("--model", *model, "model directory from `wrinkles train`")->required();
-  s->add_option("--age", *age, "age in years")->required();
-  s->add_option("--seed", *seed, "random seed")->required();
-  s->add_option("--out", *sout, "output curves JSON")->required();
-  s->add_option("--png", *png, "picture of the constellation with occupied areas");
-  s->add_option("--include", *include, "curves JSON of user wrinkles to include (counted)");
-  s->add_option("--max-attempts", *maxAttempts, "bound on seed draws (default 4000000)");
-  s->add_option("--separation", *separation, "occupied radius = separation * M_d / 2")->capture_default_str();
-  s->callback([=] { sample(*model, *age, *seed, *sout, *png, *include, *maxAttempts, *separation); });
+  auto* s = w->add_subcommand("sample", "Sample an age-dependent wrinkle constellation (Algorithm 3), or nested ones for several ages");
+  auto sa = std::make_shared<SampleArgs>();
+  s->add_option("--model", sa->model, "model directory from `wrinkles train`")->required();
+  s->add_option("--age", sa->age, "age in years");
+  s->add_option("--ages", sa->ages, "ages A1,A2,...: nested constellations, one face per age (thesis 5.4.1)");
+  s->add_option("--seed", sa->seed, "random seed")->required();
+  s->add_option("--out", sa->out, "output curves JSON")->required();
+  s->add_option("--png", sa->png, "picture of the (oldest) constellation with occupied areas");
+  s->add_option("--include", sa->include, "curves JSON of user wrinkles to include (counted; with --age)");
+  s->add_option("--max-attempts", sa->maxAttempts, "bound on seed draws (>= 1)")->capture_default_str();
+  s->add_option("--separation", sa->separation, "occupied radius = separation * M_d / 2")->capture_default_str();
+  s->add_flag("--quiet", sa->quiet, "no summary line");
+  s->callback([sa] { sample(*sa); });
+
+  auto* g = w->add_subcommand("synth-curves", "SYNTHETIC labeled curves from the library's documented generator (synth/synthetic_curves.hpp)");
+  auto faces = std::make_shared<int>(100);
+  auto gseed = std::make_shared<std::uint64_t>(0);
+  auto gsize = std::make_shared<int>(512);
+  auto minAge = std::make_shared<double>(20), maxAge = std::make_shared<double>(85);
+  auto gout = std::make_shared<std::string>();
+  g->add_option("--faces", *faces, "number of faces")->required();
+  g->add_option("--seed", *gseed, "random seed")->required();
+  g->add_option("--size", *gsize, "texture size S (S x S pixels)")->capture_default_str();
+  g->add_option("--min-age", *minAge, "youngest age")->capture_default_str();
+  g->add_option("--max-age", *maxAge, "oldest age")->capture_default_str();
+  g->add_option("--out", *gout, "curves JSON (marked \"synthetic\": true)")->required();
+  g->callback([=] {
+    if (*faces < 1 || *faces > 1000000) throw morphage::InvalidArgument("--faces must be in 1..1000000, got " + std::to_string(*faces));
+    if (*gsize < 16 || *gsize > 65536) throw morphage::InvalidArgument("--size must be in 16..65536, got " + std::to_string(*gsize));
+    if (!(*minAge >= 0 && *maxAge <= 150 && *minAge <= *maxAge))
+      throw morphage::InvalidArgument("--min-age/--max-age must satisfy 0 <= min <= max <= 150");
+    morphage::AtomicFileSet::checkWritable(*gout);
+    morphage::SyntheticCurveGenerator::Options o;
+    o.width = o.height = *gsize;
+    const morphage::LabeledCurveSet set = morphage::SyntheticCurveGenerator(o).population(*faces, *minAge, *maxAge, *gseed);
+    morphage::JsonValue extra = morphage::JsonValue::object();
+    extra.set("synthetic", true);
+    extra.set("generator", "morphage SyntheticCurveGenerator (synth/synthetic_curves.hpp): not measured data");
+    extra.set("seed", *gseed);
+    morphage::writeLabeledCurves(*gout, set, extra);
+    std::fprintf(stderr, "wrinkles synth-curves: %zu synthetic faces, %zu curves -> %s\n", set.faces.size(),
+                 set.numWrinkles(), gout->c_str());
+  });
 }
 
 }  // namespace

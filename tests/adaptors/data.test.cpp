@@ -67,7 +67,7 @@ TEST_CASE("data: MediaPipe canonical face mesh", "[data][adaptors]") {
   CHECK(lines.vt == 468);
   CHECK(lines.f == 898);
 
-  const auto m = io::readOBJ(path);
+  const auto m = readOBJ(path);
   REQUIRE(m.numVertices() == 468);
   REQUIRE(m.numFaces() == 898);
   morphage::conformance::checkMeshAdaptor(m, lines.v, lines.f);
@@ -101,13 +101,13 @@ TEST_CASE("data: MediaPipe canonical face mesh", "[data][adaptors]") {
   CHECK(uvCCW == 898);
 
   // The format-generic entry point reads the same mesh.
-  const auto viaReadMesh = io::readMesh(path);
+  const auto viaReadMesh = readMesh(path);
   CHECK(viaReadMesh.vertices == m.vertices);
   CHECK(viaReadMesh.faces == m.faces);
   CHECK(viaReadMesh.uvs == m.uvs);
 
   // Float reading gives the same mesh to float precision.
-  const auto mf = io::readOBJ<float>(path);
+  const auto mf = readOBJ<float>(path);
   CHECK((mf.vertices.cast<double>() - m.vertices).cwiseAbs().maxCoeff() < 1e-5);
   CHECK(mf.faces == m.faces);
 }
@@ -122,7 +122,7 @@ TEST_CASE("data: Cyberware heads share one 40x40 grid", "[data][adaptors]") {
     CHECK(lines.vt == 1600);
     CHECK(lines.f == 2 * 39 * 39);
 
-    const auto m = io::readOBJ(path);
+    const auto m = readOBJ(path);
     REQUIRE(m.numVertices() == 1600);
     REQUIRE(m.numFaces() == 3042);
     morphage::conformance::checkMeshAdaptor(m, 1600, 3042);
@@ -156,7 +156,7 @@ TEST_CASE("data: Cyberware heads share one 40x40 grid", "[data][adaptors]") {
     // The texture the material library names: a 128x128 RGB PNG next to the OBJ.
     CHECK(m.textureFile.size() >= std::string(name).size() + 4);
     CHECK(m.textureFile.substr(m.textureFile.size() - std::string(name).size() - 4) == std::string(name) + ".png");
-    const auto tex = io::readImage(m.textureFile);
+    const auto tex = readImage(m.textureFile);
     CHECK(tex.width() == 128);
     CHECK(tex.height() == 128);
     CHECK(tex.channels() == 3);
@@ -184,7 +184,7 @@ TEST_CASE("data: fetched CGAL meshes", "[data][adaptors][slow]") {
       WARN(path << " missing: run scripts/fetch-data.sh; check skipped");
       continue;
     }
-    const auto m = io::readMesh(path);
+    const auto m = readMesh(path);
     CHECK(m.numVertices() == e.vertices);
     CHECK(m.numFaces() == e.faces);
     morphage::conformance::checkMeshAdaptor(m, e.vertices, e.faces);

@@ -16,7 +16,7 @@ using namespace morphage;
 using namespace morphage_test;
 
 TEST_CASE("morphage nicp: template topology and UVs kept, warped scan registered (mesh and cloud)", "[registration][cli][nicp]") {
-  const regtest::Mesh face = io::readMesh<double>(dataPath("canonical_face.obj"));
+  const regtest::Mesh face = regtest::loadFace();
   regtest::Mesh templ = regtest::subdivideMidpoint(face);
   regtest::Warp w;
   w.c = face.vertices.colwise().mean().transpose();
@@ -25,11 +25,11 @@ TEST_CASE("morphage nicp: template topology and UVs kept, warped scan registered
   w.R = Eigen::AngleAxisd(0.25, Eigen::Vector3d(0.1, 1, 0.3).normalized()).toRotationMatrix();
   w.t = Eigen::Vector3d(-1, 2, 0.5);
   const regtest::Mesh truth = w.apply(templ);
-  io::writeMesh(tmpPath("nicp_template.obj"), templ);
-  io::writeMesh(tmpPath("nicp_target.ply"), w.apply(regtest::splitCentroids(regtest::splitCentroids(face))));
+  writeMesh(tmpPath("nicp_template.obj"), templ);
+  writeMesh(tmpPath("nicp_target.ply"), w.apply(regtest::splitCentroids(regtest::splitCentroids(face))));
   TriangleMesh<double> cloud;
   cloud.vertices = sampleSurface(w.apply(face), 15000, std::uint64_t(4)).points;
-  io::writeMesh(tmpPath("nicp_cloud.off"), cloud);
+  writeMesh(tmpPath("nicp_cloud.off"), cloud);
   {
     std::ofstream l(tmpPath("nicp_landmarks.txt"));
     l << "# template_vertex_index x y z\n";
@@ -41,7 +41,7 @@ TEST_CASE("morphage nicp: template topology and UVs kept, warped scan registered
                             " --out " + tmpPath("nicp_out.obj") + " --landmarks " + tmpPath("nicp_landmarks.txt") +
                             " --stiffness 50,20,5,2,0.8,0.5,0.35,0.2 --report " + tmpPath("nicp_report.json") + " 2>/dev/null";
     REQUIRE(run(cmd) == 0);
-    const auto out = io::readMesh<double>(tmpPath("nicp_out.obj"));
+    const auto out = readMesh<double>(tmpPath("nicp_out.obj"));
     REQUIRE(out.vertices.rows() == templ.vertices.rows());
     CHECK(out.faces == templ.faces);
     REQUIRE(out.hasUVs());
@@ -76,16 +76,16 @@ TEST_CASE("morphage smooth-depth and fit-sphere", "[registration][cli]") {
       D[y * W + x] = 100 + 5 * std::sin(0.4 * double(x)) + ((x * 7 + y * 13) % 5) * 0.3;
       if (x > 8 && x < 13 && y > 5 && y < 10) M[y * W + x] = 0;
     }
-  io::writeNpy(tmpPath("depth.npy"), D.data(), {H, W});
-  io::writeNpy(tmpPath("mask.npy"), M.data(), {H, W});
+  writeNpy(tmpPath("depth.npy"), D.data(), {H, W});
+  writeNpy(tmpPath("mask.npy"), M.data(), {H, W});
   if (havePeer("python:numpy"))
     REQUIRE(run("\"" + python() + "\" -c \"import numpy as np; np.save('" + tmpPath("mask_bool.npy") + "', np.load('" + tmpPath("mask.npy") +
                 "').astype(bool))\"") == 0);
   else
-    io::writeNpy(tmpPath("mask_bool.npy"), M.data(), {H, W});
+    writeNpy(tmpPath("mask_bool.npy"), M.data(), {H, W});
   REQUIRE(run("\"" + cli() + "\" smooth-depth --in " + tmpPath("depth.npy") + " --mask " + tmpPath("mask_bool.npy") +
               " --iterations 100 --step 0.02 --out " + tmpPath("depth2.npy") + " 2>/dev/null") == 0);
-  const auto D2 = io::readNpyMatrix<double>(tmpPath("depth2.npy"));
+  const auto D2 = readNpyMatrix<double>(tmpPath("depth2.npy"));
   REQUIRE(D2.rows() == Eigen::Index(H));
   REQUIRE(D2.cols() == Eigen::Index(W));
   Image<double> ref(W, H, 1, 0.0);
@@ -105,7 +105,7 @@ TEST_CASE("morphage smooth-depth and fit-sphere", "[registration][cli]") {
     const double t = 0.03 * double(i), p = 0.7 * std::sin(0.37 * double(i));
     P.row(i) << 1 + 12 * std::cos(t) * std::cos(p), 2 + 12 * std::sin(t) * std::cos(p), 3 + 12 * std::sin(p);
   }
-  io::writeNpy(tmpPath("points.npy"), P.data(), {200, 3});
+  writeNpy(tmpPath("points.npy"), P.data(), {200, 3});
   REQUIRE(run("\"" + cli() + "\" fit-sphere --points " + tmpPath("points.npy") + " --out " + tmpPath("sphere.json") + " 2>/dev/null") == 0);
   std::ifstream sj(tmpPath("sphere.json"));
   const auto j = nlohmann::json::parse(sj);

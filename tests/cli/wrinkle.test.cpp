@@ -2,7 +2,7 @@
 // checked against independent numpy references.
 #include <morphage/core/random.hpp>
 #include <morphage/io/npy.hpp>
-#include <morphage/wrinkle/synthetic_curves.hpp>
+#include <morphage/synth/synthetic_curves.hpp>
 
 #include <cmath>
 #include <fstream>
@@ -41,7 +41,7 @@ TEST_CASE("parzen --points equals the formula evaluated by numpy", "[wrinkle][cl
   Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> X(n, 3);
   for (int i = 0; i < n; ++i) X.row(i) << rng.uniform(5, 55), rng.uniform(5, 35), rng.uniform(0, 3.14159);
   const std::string xp = tmpPath("wr_points.npy"), out = tmpPath("wr_parzen.npy"), outx = tmpPath("wr_parzen_exact.npy");
-  io::writeNpy(xp, X);
+  writeNpy(xp, X);
   REQUIRE(run(cli() + " parzen --points " + xp + " --size 60x40x12 --sigma-s 3 --sigma-phi 1.5 --out " + out) == 0);
   REQUIRE(run(cli() + " parzen --points " + xp + " --size 60x40x12 --sigma-s 3 --sigma-phi 1.5 --exact --out " + outx) == 0);
   // numpy: the issue's formula, term by term, at every cell; prints max |fast - ref| / max ref
@@ -84,9 +84,9 @@ TEST_CASE("bspline command fits a smooth function on [0, W] x [0, H]", "[wrinkle
   X.row(0) << W, H, f(W, H);  // exactly on the corner
   X.row(1) << 0, H, f(0, H);
   const std::string xp = tmpPath("wr_bs_points.npy"), out = tmpPath("wr_bs.npy");
-  io::writeNpy(xp, X);
+  writeNpy(xp, X);
   REQUIRE(run(cli() + " bspline --points " + xp + " --size 64x48 --levels 6 --order 3 --out " + out) == 0);
-  const auto M = io::readNpyMatrix<double>(out);
+  const auto M = readNpyMatrix<double>(out);
   REQUIRE(M.rows() == W);
   REQUIRE(M.cols() == H);
   double worst = 0, se = 0;
@@ -112,15 +112,15 @@ TEST_CASE("wrinkles train writes the model directory; sample is repeatable", "[w
               " 2>/dev/null") == 0);
   for (const char* f : {"occurrence.npy", "distance.npy", "length.npy", "count_model.json", "meta.json"})
     REQUIRE(morphage_test::fileExists(dir + "/" + f));
-  const auto occ = io::readNpy(dir + "/occurrence.npy");
+  const auto occ = readNpy(dir + "/occurrence.npy");
   REQUIRE(occ.shape == std::vector<std::size_t>{128, 128, 12});
-  REQUIRE(occ.type == io::NpyType::Float32);
-  REQUIRE(io::readNpy(dir + "/distance.npy").shape == std::vector<std::size_t>{128, 128});
+  REQUIRE(occ.type == NpyType::Float32);
+  REQUIRE(readNpy(dir + "/distance.npy").shape == std::vector<std::size_t>{128, 128});
   // parzen --curves gives the same occurrence map as train
   const std::string pz = tmpPath("wr_parzen_curves.npy");
   REQUIRE(run(cli() + " parzen --curves " + cj + " --points-per-curve 50 --size 128x128x12 --sigma-s 3 --sigma-phi 1 --out " +
               pz + " 2>/dev/null") == 0);
-  REQUIRE(io::readNpy(pz).toVector<float>() == occ.toVector<float>());
+  REQUIRE(readNpy(pz).toVector<float>() == occ.toVector<float>());
   const std::string s1 = tmpPath("wr_s1.json"), s2 = tmpPath("wr_s2.json"), png = tmpPath("wr_s1.png");
   REQUIRE(run(cli() + " wrinkles sample --model " + dir + " --age 70 --seed 5 --out " + s1 + " --png " + png) == 0);
   REQUIRE(run(cli() + " wrinkles sample --model " + dir + " --age 70 --seed 5 --out " + s2) == 0);

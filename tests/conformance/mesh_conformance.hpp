@@ -38,7 +38,8 @@ namespace conformance {
 template <class M, class = void>
 struct has_vertex_matrix : std::false_type {};
 template <class M>
-struct has_vertex_matrix<M, traits_detail::void_t<decltype(mesh_traits<M>::vertex_matrix(std::declval<const M&>()))>>
+struct has_vertex_matrix<
+    M, ::morphage::detail::void_t<decltype(mesh_traits<M>::vertex_matrix(std::declval<const M&>()))>>
     : std::true_type {};
 
 namespace detail {

@@ -1,11 +1,9 @@
+// Random: the mt19937_64 stream, moments of uniform and normal draws, unbiased integers, seeds.
 #include <morphage/core/error.hpp>
-#include <morphage/core/parallel_for.hpp>
-#include <morphage/core/progress.hpp>
 #include <morphage/core/random.hpp>
 
-#include <algorithm>
 #include <cmath>
-#include <numeric>
+#include <cstdint>
 #include <vector>
 
 #include "support/test_support.hpp"
@@ -59,40 +57,4 @@ TEST_CASE("Random: same seed repeats, derived seeds differ", "[core][random]") {
   for (int i = 0; i < 100; ++i) REQUIRE(a.normal() == b.normal());
   CHECK(Random::deriveSeed(1, 0) != Random::deriveSeed(1, 1));
   CHECK(Random::deriveSeed(1, 0) == Random::deriveSeed(1, 0));
-}
-
-TEST_CASE("parallel_for visits each index once and rethrows", "[core][parallel]") {
-  std::vector<int> hits(10000, 0);
-  parallel_for<int>(0, 10000, [&](int i) { hits[std::size_t(i)] += 1; });
-  CHECK(std::all_of(hits.begin(), hits.end(), [](int h) { return h == 1; }));
-  CHECK_THROWS_AS(parallel_for<int>(0, 100, [](int i) { if (i == 57) throw InvalidArgument("57"); }), InvalidArgument);
-  int calls = 0;
-  parallel_for<int>(5, 5, [&](int) { ++calls; });
-  CHECK(calls == 0);
-}
-
-TEST_CASE("progress callback cancels with Cancelled", "[core][progress]") {
-  int seen = 0;
-  ProgressCallback cb = [&](const Progress& p) { ++seen; return p.done < 3; };
-  CHECK_NOTHROW(reportProgress(cb, "stage", 1, 10));
-  CHECK_THROWS_AS(reportProgress(cb, "stage", 3, 10), Cancelled);
-  CHECK(seen == 2);
-  CHECK_NOTHROW(reportProgress(ProgressCallback{}, "none", 1, 1));
-}
-
-TEST_CASE("error hierarchy carries positions", "[core][error]") {
-  const auto e = ParseError::atLine("a.obj", 12, "bad vertex");
-  CHECK(std::string(e.what()) == "a.obj:12: bad vertex");
-  CHECK(e.line() == 12);
-  const auto b = ParseError::atByte("a.npy", 80, "truncated");
-  CHECK(b.byteOffset() == 80);
-  CHECK(std::string(b.what()).find("byte 80") != std::string::npos);
-  try {
-    throw IOError("x.png", "cannot open");
-  } catch (const Error& err) {
-    CHECK(std::string(err.what()) == "x.png: cannot open");
-  }
-  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(2, 2);
-  m(1, 0) = std::nan("");
-  CHECK_THROWS_WITH(::morphage::detail::requireFinite(m, "samples"), Catch::Contains("(1, 0)"));
 }

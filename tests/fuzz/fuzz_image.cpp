@@ -9,16 +9,16 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view bytes(reinterpret_cast<const char*>(data), size);
-  morphage::io::ImageReadLimits limits;
+  morphage::ImageReadLimits limits;
   limits.maxPixels = std::size_t(1) << 20;  // keeps each run fast; the format checks are the same
   try {
-    const auto info = morphage::io::parseImageInfo(bytes, "fuzz", limits);
-    const auto img = morphage::io::parseImage(bytes, "fuzz", 0, limits);
+    const auto info = morphage::parseImageInfo(bytes, "fuzz", limits);
+    const auto img = morphage::parseImage(bytes, "fuzz", 0, limits);
     if (img.width() != info.width || img.height() != info.height) __builtin_trap();
-    const auto img16 = morphage::io::parseImage16(bytes, "fuzz", 0, limits);
+    const auto img16 = morphage::parseImage16(bytes, "fuzz", 0, limits);
     if (img16.width() != info.width) __builtin_trap();
     if (img.width() * img.height() <= 4096) {
-      const auto again = morphage::io::parseImage(morphage::io::encodePNG(img.view()), "again");
+      const auto again = morphage::parseImage(morphage::encodePNG(img.view()), "again");
       if (again.pixels() != img.pixels()) __builtin_trap();
     }
   } catch (const morphage::Error&) {

@@ -11,7 +11,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   morphage::TriangleMesh<double> m;
   morphage::TriangleMesh<float> f;
   try {
-    m = morphage::io::parseOBJ<double>(text, "fuzz.obj");
+    m = morphage::parseOBJ<double>(text, "fuzz.obj");
   } catch (const morphage::Error&) {
     return 0;
   }
@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // and the float reader must agree on the counts.
   m.validate("fuzz obj");
   try {
-    f = morphage::io::parseOBJ<float>(text, "fuzz.obj");
+    f = morphage::parseOBJ<float>(text, "fuzz.obj");
   } catch (const morphage::Error&) {
     return 0;  // e.g. a coordinate beyond float's range
   }

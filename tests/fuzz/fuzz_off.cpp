@@ -11,7 +11,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   morphage::TriangleMesh<double> m;
   morphage::TriangleMesh<float> f;
   try {
-    m = morphage::io::parseOFF<double>(text, "fuzz.off");
+    m = morphage::parseOFF<double>(text, "fuzz.off");
   } catch (const morphage::Error&) {
     return 0;
   }
@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // and the float reader must agree on the counts.
   m.validate("fuzz off");
   try {
-    f = morphage::io::parseOFF<float>(text, "fuzz.off");
+    f = morphage::parseOFF<float>(text, "fuzz.off");
   } catch (const morphage::Error&) {
     return 0;  // e.g. a coordinate beyond float's range
   }

@@ -11,7 +11,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   morphage::TriangleMesh<double> m;
   morphage::TriangleMesh<float> f;
   try {
-    m = morphage::io::parsePLY<double>(text, "fuzz.ply");
+    m = morphage::parsePLY<double>(text, "fuzz.ply");
   } catch (const morphage::Error&) {
     return 0;
   }
@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // and the float reader must agree on the counts.
   m.validate("fuzz ply");
   try {
-    f = morphage::io::parsePLY<float>(text, "fuzz.ply");
+    f = morphage::parsePLY<float>(text, "fuzz.ply");
   } catch (const morphage::Error&) {
     return 0;  // e.g. a coordinate beyond float's range
   }

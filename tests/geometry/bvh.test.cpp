@@ -4,9 +4,8 @@
 #include <morphage/geometry/bounding_box.hpp>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
+#include "geometry/geometry_support.hpp"
 #include "geometry/shapes.hpp"
 #include "support/test_support.hpp"
 
@@ -86,7 +85,7 @@ TEST_CASE("BVH hit points agree with the analytic sphere", "[geometry][bvh]") {
   const auto s = morphage_test::uvSphere<double>(rings, segs);
   const BVH<double> bvh(s);
   // Inscribed polyhedron: its surface lies between radius cos(pi/rings)-ish and 1.
-  const double sag = 1.0 - std::cos(morphage_test::kPi / rings) * std::cos(morphage_test::kPi / segs);
+  const double sag = 1.0 - std::cos(kPi / rings) * std::cos(kPi / segs);
   Random r(5);
   for (int i = 0; i < 2000; ++i) {
     const Eigen::Vector3d o = 3.0 * randomUnit<double>(r);
@@ -205,33 +204,7 @@ TEST_CASE("BVH on the canonical face mesh equals brute force", "[geometry][bvh][
     WARN("tests/data/canonical_face.obj missing; skipped");
     return;
   }
-  std::ifstream in(path);
-  TriangleMesh<double> m;
-  std::vector<Eigen::RowVector3d> pts;
-  std::vector<Eigen::Matrix<std::int32_t, 1, 3>> tris;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream ss(line);
-    std::string tag;
-    ss >> tag;
-    if (tag == "v") {
-      Eigen::RowVector3d p;
-      ss >> p(0) >> p(1) >> p(2);
-      pts.push_back(p);
-    } else if (tag == "f") {
-      Eigen::Matrix<std::int32_t, 1, 3> t;
-      for (int k = 0; k < 3; ++k) {
-        std::string tok;
-        ss >> tok;
-        t(k) = std::stoi(tok.substr(0, tok.find('/'))) - 1;
-      }
-      tris.push_back(t);
-    }
-  }
-  m.vertices.resize(Eigen::Index(pts.size()), 3);
-  for (std::size_t i = 0; i < pts.size(); ++i) m.vertices.row(Eigen::Index(i)) = pts[i];
-  m.faces.resize(Eigen::Index(tris.size()), 3);
-  for (std::size_t i = 0; i < tris.size(); ++i) m.faces.row(Eigen::Index(i)) = tris[i];
+  const TriangleMesh<double> m = morphage_test::readObjTriangleMesh(path);
   REQUIRE(m.numFaces() == 898);
   std::size_t hits = 0;
   compareWithBruteForce<double>(m, 4000, 21, &hits);

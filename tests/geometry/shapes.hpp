@@ -2,13 +2,12 @@
 // benchmark code. Not part of the library.
 #pragma once
 
+#include <morphage/core/constants.hpp>
 #include <morphage/geometry/triangle_mesh.hpp>
 
 #include <cmath>
 
 namespace morphage_test {
-
-constexpr double kPi = 3.14159265358979323846;
 
 /// UV sphere of radius r centred at the origin: `rings` latitude bands, `segments` longitudes;
 /// outward (counter-clockwise) orientation, poles are single vertices.
@@ -19,9 +18,9 @@ morphage::TriangleMesh<S> uvSphere(int rings, int segments, double r = 1.0) {
   m.vertices.resize(nv, 3);
   m.vertices.row(0) << S(0), S(0), S(r);
   for (int i = 1; i < rings; ++i) {
-    const double th = kPi * i / rings;
+    const double th = morphage::kPi * i / rings;
     for (int j = 0; j < segments; ++j) {
-      const double ph = 2 * kPi * j / segments;
+      const double ph = 2 * morphage::kPi * j / segments;
       m.vertices.row(1 + (i - 1) * segments + j) << S(r * std::sin(th) * std::cos(ph)),
           S(r * std::sin(th) * std::sin(ph)), S(r * std::cos(th));
     }
@@ -48,7 +47,7 @@ morphage::TriangleMesh<S> torus(int nu, int nv, double R = 1.0, double r = 0.3) 
   m.vertices.resize(nu * nv, 3);
   for (int i = 0; i < nu; ++i)
     for (int j = 0; j < nv; ++j) {
-      const double u = 2 * kPi * i / nu, v = 2 * kPi * j / nv;
+      const double u = 2 * morphage::kPi * i / nu, v = 2 * morphage::kPi * j / nv;
       m.vertices.row(i * nv + j) << S((R + r * std::cos(v)) * std::cos(u)), S((R + r * std::cos(v)) * std::sin(u)),
           S(r * std::sin(v));
     }
@@ -83,6 +82,21 @@ morphage::TriangleMesh<S> grid(int nx, int ny, double h = 1.0) {
       m.faces.row(f++) << a, b, c;
       m.faces.row(f++) << a, c, d;
     }
+  return m;
+}
+
+/// Unit cube [0,1]^3 with each square split along a diagonal, outward orientation.
+inline morphage::TriangleMesh<double> cube() {
+  morphage::TriangleMesh<double> m;
+  m.vertices.resize(8, 3);
+  for (int i = 0; i < 8; ++i) m.vertices.row(i) << (i & 1), (i >> 1) & 1, (i >> 2) & 1;
+  m.faces.resize(12, 3);
+  m.faces << 0, 2, 3, 0, 3, 1,  // z = 0 (normal -z)
+      4, 5, 7, 4, 7, 6,         // z = 1
+      0, 1, 5, 0, 5, 4,         // y = 0
+      2, 6, 7, 2, 7, 3,         // y = 1
+      0, 4, 6, 0, 6, 2,         // x = 0
+      1, 3, 7, 1, 7, 5;         // x = 1
   return m;
 }
 

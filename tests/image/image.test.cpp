@@ -11,7 +11,7 @@
 
 using namespace morphage;
 
-TEST_CASE("Image: interleaved layout and checked access", "[adaptors][image]") {
+TEST_CASE("Image: interleaved layout and checked access", "[image]") {
   Image<std::uint8_t> img(4, 3, 3, 7);
   CHECK(img.width() == 4);
   CHECK(img.height() == 3);
@@ -49,7 +49,7 @@ TEST_CASE("Image: interleaved layout and checked access", "[adaptors][image]") {
   CHECK(copy(3, 2, 2) == 7);
 }
 
-TEST_CASE("ImageView: packed, padded and sub-rectangle views", "[adaptors][image]") {
+TEST_CASE("ImageView: packed, padded and sub-rectangle views", "[image]") {
   // 5x4 single-channel buffer with rows padded to 8 elements.
   std::vector<float> buf(8 * 4);
   std::iota(buf.begin(), buf.end(), 0.0f);
@@ -85,7 +85,7 @@ TEST_CASE("ImageView: packed, padded and sub-rectangle views", "[adaptors][image
   CHECK(ImageView<float>(nullptr, 0, 4, 1).empty());
 }
 
-TEST_CASE("ImageView: const conversion goes one way only", "[adaptors][image]") {
+TEST_CASE("ImageView: const conversion goes one way only", "[image]") {
   STATIC_REQUIRE(std::is_convertible<ImageView<float>, ImageView<const float>>::value);
   STATIC_REQUIRE_FALSE(std::is_convertible<ImageView<const float>, ImageView<float>>::value);
   STATIC_REQUIRE_FALSE(std::is_constructible<ImageView<float>, ImageView<const float>>::value);
@@ -102,7 +102,7 @@ TEST_CASE("ImageView: const conversion goes one way only", "[adaptors][image]") 
   CHECK(cv(2, 1, 1) == 65535);
 }
 
-TEST_CASE("image_traits and makeView for Image and ImageView", "[adaptors][image]") {
+TEST_CASE("image_traits and makeView for Image and ImageView", "[image]") {
   STATIC_REQUIRE(is_mutable_image_v<Image<float>>);
   STATIC_REQUIRE(is_mutable_image_v<ImageView<std::uint8_t>>);
   STATIC_REQUIRE(is_image_v<ImageView<const std::uint8_t>>);

@@ -1,9 +1,10 @@
-// The AVX-512 products behind PCA builds (core/detail/dense_avx512.hpp) against a brute-force
-// long-double triple loop: odd sizes that exercise every register-tile and block edge, the
-// in-place form, empty dimensions, untouched memory around the result, and cancellation.
-#include <morphage/core/detail/dense_avx512.hpp>
+// The AVX-512 products behind PCA builds (avx512Gemm, avx512GemmTransposedA and avx512GramLower
+// of linalg/dense_kernels.hpp) against a brute-force long-double triple loop: odd sizes that
+// exercise every register-tile and block edge, the in-place form, empty dimensions, untouched
+// memory around the result, and cancellation.
 #include <morphage/core/error.hpp>
 #include <morphage/core/random.hpp>
+#include <morphage/linalg/dense_kernels.hpp>
 
 #include <Eigen/Core>
 
@@ -13,6 +14,10 @@
 #include "support/test_support.hpp"
 
 #if defined(MORPHAGE_HAVE_AVX512_KERNELS)
+
+using morphage::avx512Gemm;
+using morphage::avx512GemmTransposedA;
+using morphage::avx512GramLower;
 
 namespace {
 
@@ -43,15 +48,14 @@ double productError(const Eigen::MatrixXd& C, const Eigen::MatrixXd& A, const Ei
 
 /// False (with a warning in the report) on processors without AVX-512F: nothing to check there.
 bool processorHasAvx512() {
-  if (morphage::detail::avx512::supported()) return true;
+  if (morphage::avx512KernelsSupported()) return true;
   WARN("this processor has no AVX-512F: nothing to check");
   return false;
 }
 
 }  // namespace
 
-TEST_CASE("avx512::gemm, gemmTransposedA and gramLower equal a brute-force product at every edge", "[core][avx512]") {
-  namespace avx = morphage::detail::avx512;
+TEST_CASE("avx512::gemm, gemmTransposedA and gramLower equal a brute-force product at every edge", "[linalg][avx512]") {
   if (!processorHasAvx512()) return;
   morphage::Random rng(20261213);
   struct Size {
@@ -66,8 +70,8 @@ TEST_CASE("avx512::gemm, gemmTransposedA and gramLower equal a brute-force produ
     // Leading dimensions larger than the sizes, and a guard value around the result.
     const Eigen::MatrixXd A = gaussian(s.m + 3, s.k, rng), B = gaussian(s.k + 2, s.n, rng);
     Eigen::MatrixXd C = Eigen::MatrixXd::Constant(s.m + 5, s.n, 7.0);
-    avx::gemm(long(s.m), long(s.n), long(s.k), A.data(), long(A.rows()), B.data(), long(B.rows()), C.data(),
-              long(C.rows()));
+    avx512Gemm(long(s.m), long(s.n), long(s.k), A.data(), long(A.rows()), B.data(), long(B.rows()), C.data(),
+               long(C.rows()));
     const double bound = double(std::max<Eigen::Index>(s.k, 1)) * 0x1p-53;
     CHECK(productError(C, A, B, s.m, s.n, s.k, false) < bound);
     CHECK((C.bottomRows(5).array() == 7.0).all());
@@ -75,8 +79,8 @@ TEST_CASE("avx512::gemm, gemmTransposedA and gramLower equal a brute-force produ
     // The same product from A's transpose (a k x m column-major At, the projection's form).
     const Eigen::MatrixXd At = A.topRows(s.m).transpose();
     Eigen::MatrixXd Ct = Eigen::MatrixXd::Constant(s.m + 5, s.n, 7.0);
-    avx::gemmTransposedA(long(s.m), long(s.n), long(s.k), At.data(), long(At.rows()), B.data(), long(B.rows()),
-                         Ct.data(), long(Ct.rows()));
+    avx512GemmTransposedA(long(s.m), long(s.n), long(s.k), At.data(), long(At.rows()), B.data(), long(B.rows()),
+                          Ct.data(), long(Ct.rows()));
     CHECK(productError(Ct, A, B, s.m, s.n, s.k, false) < bound);
     CHECK((Ct.bottomRows(5).array() == 7.0).all());
     // With a row offset subtracted while packing B: bit-identical to centring B first.
@@ -85,29 +89,28 @@ TEST_CASE("avx512::gemm, gemmTransposedA and gramLower equal a brute-force produ
       Eigen::MatrixXd Bc = B;
       Bc.topRows(s.k).colwise() -= offset;
       Eigen::MatrixXd Co(s.m, s.n), Cc(s.m, s.n);
-      avx::gemmTransposedA(long(s.m), long(s.n), long(s.k), At.data(), long(At.rows()), B.data(), long(B.rows()),
-                           Co.data(), long(s.m), offset.data());
-      avx::gemmTransposedA(long(s.m), long(s.n), long(s.k), At.data(), long(At.rows()), Bc.data(), long(Bc.rows()),
-                           Cc.data(), long(s.m));
+      avx512GemmTransposedA(long(s.m), long(s.n), long(s.k), At.data(), long(At.rows()), B.data(), long(B.rows()),
+                            Co.data(), long(s.m), offset.data());
+      avx512GemmTransposedA(long(s.m), long(s.n), long(s.k), At.data(), long(At.rows()), Bc.data(),
+                            long(Bc.rows()), Cc.data(), long(s.m));
       CHECK(Co == Cc);
     }
 
     // Gram of a k x m matrix (m columns): lower triangle of A^T A.
     const Eigen::MatrixXd D = gaussian(s.k + 4, s.m, rng);
     Eigen::MatrixXd G = Eigen::MatrixXd::Constant(s.m + 2, s.m, 7.0);
-    avx::gramLower(long(s.m), long(s.k), D.data(), long(D.rows()), G.data(), long(G.rows()));
+    avx512GramLower(long(s.m), long(s.k), D.data(), long(D.rows()), G.data(), long(G.rows()));
     const Eigen::MatrixXd Dt = D.transpose();
     CHECK(productError(G, Dt, D, s.m, s.m, s.k, true) < bound);
     CHECK((G.bottomRows(2).array() == 7.0).all());
   }
 }
 
-TEST_CASE("avx512::gemm: zero depth gives zeros; in place overwrites its input correctly", "[core][avx512]") {
-  namespace avx = morphage::detail::avx512;
+TEST_CASE("avx512::gemm: zero depth gives zeros; in place overwrites its input correctly", "[linalg][avx512]") {
   if (!processorHasAvx512()) return;
   morphage::Random rng(5);
   Eigen::MatrixXd C = Eigen::MatrixXd::Constant(10, 4, 3.0);
-  avx::gemm(10, 4, 0, nullptr, 10, nullptr, 1, C.data(), 10);
+  avx512Gemm(10, 4, 0, nullptr, 10, nullptr, 1, C.data(), 10);
   CHECK((C.array() == 0.0).all());
 
   // The PCA basis: U = X V written over the first columns of X (n x m, n = 1000 rows over
@@ -116,7 +119,7 @@ TEST_CASE("avx512::gemm: zero depth gives zeros; in place overwrites its input c
   Eigen::MatrixXd X = X0;
   long calls = 0, last = -1;
   bool increasing = true;
-  avx::gemm(1000, 70, 77, X.data(), 1000, V.data(), 77, X.data(), 1000, [&](long done, long total) {
+  avx512Gemm(1000, 70, 77, X.data(), 1000, V.data(), 77, X.data(), 1000, [&](long done, long total) {
     CHECK(total == 1000);
     increasing = increasing && done > last;
     last = done;
@@ -130,10 +133,10 @@ TEST_CASE("avx512::gemm: zero depth gives zeros; in place overwrites its input c
 
   // A callback that throws stops the product and the exception reaches the caller.
   Eigen::MatrixXd Y = X0;
-  CHECK_THROWS_AS(avx::gemm(1000, 70, 77, Y.data(), 1000, V.data(), 77, Y.data(), 1000,
-                            [](long done, long) {
-                              if (done > 0) throw morphage::Cancelled("basis");
-                            }),
+  CHECK_THROWS_AS(avx512Gemm(1000, 70, 77, Y.data(), 1000, V.data(), 77, Y.data(), 1000,
+                             [](long done, long) {
+                               if (done > 0) throw morphage::Cancelled("basis");
+                             }),
                   morphage::Cancelled);
 }
 

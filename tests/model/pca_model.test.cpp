@@ -1,45 +1,27 @@
-// PCAModel (thesis chapter 3): exactness against numpy's SVD and an Eigen SVD, the thesis's
-// formulas (3.2, 3.9, 3.10, 3.12, 3.15), options, restriction, cancellation, and the
-// `morphage pca` command driven as users drive it.
-#include <morphage/io/npy.hpp>
+// PCAModel (thesis chapter 3): exactness against an Eigen SVD on every entry point and kernel
+// set, the thesis's formulas (3.2, 3.9, 3.10, 3.12, 3.15), options, restriction, validation,
+// progress and cancellation.
+#include <morphage/core/constants.hpp>
+#include <morphage/core/error.hpp>
+#include <morphage/core/progress.hpp>
 #include <morphage/model/pca_model.hpp>
 
 #include <Eigen/SVD>
 
 #include <cmath>
-#include <fstream>
-#include <string>
+#include <limits>
+#include <vector>
 
+#include "model/model_support.hpp"
 #include "support/test_support.hpp"
 
+using modeltest::Random;
+using modeltest::RowMatrixd;
+using modeltest::spectrumData;
 using morphage::PCABuildOptions;
 using morphage::PCAModel;
-using morphage::Random;
-using RowMatrixd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 namespace {
-
-/// m x n samples X = V diag(s) U^T * scale + offset with a prescribed spectrum s (random
-/// orthonormal U, V), so the centred data have known singular values up to the centring.
-RowMatrixd spectrumData(Eigen::Index m, Eigen::Index n, double decayDecades, std::uint64_t seed) {
-  Random rng(seed);
-  auto gauss = [&](Eigen::Index r, Eigen::Index c) {
-    Eigen::MatrixXd G(r, c);
-    for (Eigen::Index j = 0; j < c; ++j)
-      for (Eigen::Index i = 0; i < r; ++i) G(i, j) = rng.normal();
-    return G;
-  };
-  const Eigen::Index k = std::min(m, n);
-  Eigen::MatrixXd U = Eigen::HouseholderQR<Eigen::MatrixXd>(gauss(n, k)).householderQ() * Eigen::MatrixXd::Identity(n, k);
-  Eigen::MatrixXd V = Eigen::HouseholderQR<Eigen::MatrixXd>(gauss(m, k)).householderQ() * Eigen::MatrixXd::Identity(m, k);
-  Eigen::VectorXd s(k);
-  for (Eigen::Index i = 0; i < k; ++i) s(i) = 30.0 * std::pow(10.0, -decayDecades * double(i) / double(std::max<Eigen::Index>(1, k - 1)));
-  RowMatrixd X = V * s.asDiagonal() * U.transpose();
-  Eigen::RowVectorXd offset(n);
-  for (Eigen::Index j = 0; j < n; ++j) offset(j) = 100.0 * rng.normal();
-  X.rowwise() += offset;
-  return X;
-}
 
 /// Largest principal-angle sine between span(A) and span(B) (orthonormal columns, same count):
 /// || (I - A A^T) B ||_2.
@@ -61,12 +43,6 @@ Reference referenceSvd(const RowMatrixd& X) {
   r.s = svd.singularValues();
   r.U = svd.matrixV();
   return r;
-}
-
-std::string writePython(const std::string& name, const std::string& code) {
-  const std::string p = morphage_test::tmpPath(name);
-  std::ofstream(p) << code;
-  return p;
 }
 
 }  // namespace
@@ -131,11 +107,15 @@ TEST_CASE("PCAModel: thesis formulas 3.10, 3.12, 3.15 and options", "[model][pca
   }
   SECTION("log prior (3.15), Mahalanobis distance, explained variance, noise variance") {
     const Eigen::VectorXd a = model.sampleCoefficients(rng);
-    const double pi = 3.14159265358979323846;
-    CHECK(model.logPrior(a) == Approx(-0.5 * a.squaredNorm() - 0.5 * double(k) * std::log(2 * pi)).epsilon(1e-14));
+    const double logPrior = -0.5 * a.squaredNorm() - 0.5 * double(k) * std::log(2 * morphage::kPi);
+    CHECK(model.logPrior(a) == Approx(logPrior).epsilon(1e-14));
     CHECK(model.mahalanobisDistance(model.instance(a)) == Approx(a.norm()).epsilon(1e-10));
     CHECK(model.explainedVariance().sum() == Approx(1.0).epsilon(1e-12));
-    CHECK(model.noiseVariance() == Approx(0.0).margin(1e-20));
+    // The full model discards only rounding: its noise variance (total minus kept variance, per
+    // discarded direction) is a difference of sums of size totalVariance, so it vanishes only up to
+    // eps * totalVariance * dimension, whose exact value depends on the kernels' summation order.
+    const double roundoff = std::numeric_limits<double>::epsilon() * model.totalVariance() * double(X.cols());
+    CHECK(model.noiseVariance() == Approx(0.0).margin(roundoff));
     // Truncated build: PPCA noise = discarded variance / discarded directions.
     PCABuildOptions o;
     o.maxComponents = 5;
@@ -208,65 +188,4 @@ TEST_CASE("PCAModel: input validation, progress and cancellation", "[model][pca]
   CHECK(calls > 4);
   CHECK_THROWS_AS(PCAModel<double>(Eigen::VectorXd::Zero(3), Eigen::MatrixXd::Zero(3, 2), Eigen::VectorXd::Ones(3)),
                   morphage::InvalidArgument);
-}
-
-TEST_CASE("morphage pca build/project/sample agree with numpy", "[model][pca][cli]") {
-  if (!morphage_test::havePeer("python:numpy")) return;
-  using morphage_test::tmpPath;
-  const RowMatrixd X = spectrumData(70, 240, 6.0, 99);
-  const RowMatrixd Y = spectrumData(9, 240, 1.0, 100);
-  morphage::io::writeNpy(tmpPath("pca_X.npy"), X);
-  morphage::io::writeNpy(tmpPath("pca_Y.npy"), Y);
-  const std::string dir = tmpPath("pca_model_dir");
-  REQUIRE(morphage_test::run(morphage_test::cli() + " pca build --quiet --samples " + tmpPath("pca_X.npy") + " --out-dir " + dir) == 0);
-  REQUIRE(morphage_test::run(morphage_test::cli() + " pca project --model " + dir + " --samples " + tmpPath("pca_Y.npy") +
-                             " --out " + tmpPath("pca_C.npy")) == 0);
-  REQUIRE(morphage_test::run(morphage_test::cli() + " pca sample --model " + dir + " --count 5 --seed 3 --out " +
-                             tmpPath("pca_S.npy")) == 0);
-  const std::string script = writePython("pca_check.py", R"(
-import numpy as np, sys
-X = np.load(sys.argv[1]); Y = np.load(sys.argv[2]); d = sys.argv[3]
-mean = np.load(d + '/mean.npy'); B = np.load(d + '/basis.npy'); sd = np.load(d + '/stddev.npy')
-C = np.load(sys.argv[4]); S = np.load(sys.argv[5])
-m = X.shape[0]
-Xc = X - X.mean(0)
-u, s, vt = np.linalg.svd(Xc, full_matrices=False)
-ref = s / np.sqrt(m)
-k = len(sd)
-assert k == m - 1, k
-assert np.abs(mean - X.mean(0)).max() <= 1e-12 * np.abs(X).max()
-rel = np.abs(sd - ref[:k]) / ref[:k]
-assert rel.max() < 1e-9, rel.max()
-# principal angles between span(B) and numpy's leading k right singular vectors
-for j in (1, k // 2, k):
-    R = B[:, :j] - vt[:j].T @ (vt[:j] @ B[:, :j])
-    assert np.linalg.norm(R, 2) < 1e-9, (j, np.linalg.norm(R, 2))
-Cref = ((Y - mean) @ B) / sd
-assert np.abs(C - Cref).max() < 1e-9 * max(1, np.abs(Cref).max())
-Cnp = ((Y - X.mean(0)) @ vt[:k].T) / ref[:k]
-# sign-free comparison with numpy's own basis
-assert np.abs(np.abs(C) - np.abs(Cnp)).max() < 1e-6 * max(1, np.abs(Cnp).max()), np.abs(np.abs(C) - np.abs(Cnp)).max()
-assert S.shape == (5, X.shape[1])
-alpha = ((S - mean) @ B) / sd
-assert np.allclose(S, mean + alpha @ (B * sd).T, atol=1e-8)
-print('ok')
-)");
-  CHECK(morphage_test::run(morphage_test::python() + " " + script + " " + tmpPath("pca_X.npy") + " " + tmpPath("pca_Y.npy") +
-                           " " + dir + " " + tmpPath("pca_C.npy") + " " + tmpPath("pca_S.npy")) == 0);
-  // Options spelled as in the issue.
-  REQUIRE(morphage_test::run(morphage_test::cli() + " pca build --quiet --samples " + tmpPath("pca_X.npy") + " --out-dir " +
-                             dir + "_k --components 7 --unbiased") == 0);
-  const Eigen::VectorXd sd7 = morphage::io::readNpyVector<double>(dir + "_k/stddev.npy");
-  const Eigen::VectorXd sdAll = morphage::io::readNpyVector<double>(dir + "/stddev.npy");
-  REQUIRE(sd7.size() == 7);
-  CHECK(sd7.isApprox(sdAll.head(7) * std::sqrt(70.0 / 69.0), 1e-12));
-  REQUIRE(morphage_test::run(morphage_test::cli() + " pca build --quiet --samples " + tmpPath("pca_X.npy") + " --out-dir " +
-                             dir + "_v --variance 0.5") == 0);
-  CHECK(morphage::io::readNpyVector<double>(dir + "_v/stddev.npy").size() < 10);
-  // Bad input gives exit code 1 and a message, not a crash.
-  CHECK(morphage_test::run(morphage_test::cli() + " pca project --model " + dir + " --samples " + tmpPath("pca_X.npy") +
-                           " --out " + tmpPath("pca_bad.npy") + " 2>/dev/null") == 0);
-  morphage::io::writeNpy(tmpPath("pca_wrong.npy"), RowMatrixd::Ones(3, 5));
-  CHECK(morphage_test::run(morphage_test::cli() + " pca project --model " + dir + " --samples " + tmpPath("pca_wrong.npy") +
-                           " --out " + tmpPath("pca_bad.npy") + " 2>/dev/null") != 0);
 }

@@ -1,37 +1,21 @@
-// RidgeMap (4.23-4.26, B.7), AttributeVector (4.5-4.18), SegmentedModel (3.2) and
-// MorphableModel, each against an independent computation (closed forms written out, refits in
-// a loop, finite differences, a no-blend baseline).
-#include <morphage/model/attribute_vector.hpp>
-#include <morphage/model/morphable_model.hpp>
+// RidgeMap (thesis 4.23-4.26, B.7) against an independent computation: the closed form written
+// out with a generic solver, refits without each pair for the leave-one-out error, the auto
+// lambda against a brute-force grid, finite differences of the error.
 #include <morphage/model/pca_model.hpp>
 #include <morphage/model/ridge_map.hpp>
-#include <morphage/model/segmented_model.hpp>
 
 #include <Eigen/Dense>
 
+#include <array>
 #include <cmath>
-#include <vector>
 
+#include "model/model_support.hpp"
 #include "support/test_support.hpp"
 
-using morphage::Random;
-using RowMatrixd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-namespace {
-Eigen::MatrixXd gaussian(Eigen::Index r, Eigen::Index c, Random& rng) {
-  Eigen::MatrixXd G(r, c);
-  for (Eigen::Index j = 0; j < c; ++j)
-    for (Eigen::Index i = 0; i < r; ++i) G(i, j) = rng.normal();
-  return G;
-}
-/// Paired coefficients: B = T A + noise, columns are samples (thesis notation).
-void pairedData(Eigen::Index mf, Eigen::Index ms, Eigen::Index p, std::uint64_t seed, Eigen::MatrixXd& A, Eigen::MatrixXd& B) {
-  Random rng(seed);
-  A = gaussian(mf, p, rng);
-  const Eigen::MatrixXd T = gaussian(ms, mf, rng);
-  B = T * A + 0.5 * gaussian(ms, p, rng);
-}
-}  // namespace
+using modeltest::gaussian;
+using modeltest::pairedData;
+using modeltest::Random;
+using modeltest::RowMatrixd;
 
 TEST_CASE("RidgeMap equals the closed form (4.25) in both formulations", "[model][ridge]") {
   for (const auto& dims : {std::array<Eigen::Index, 3>{8, 5, 23}, std::array<Eigen::Index, 3>{30, 6, 12}}) {
@@ -148,162 +132,4 @@ TEST_CASE("RidgeMap: prediction, gradient (B.7) by finite differences, per-verte
     for (Eigen::Index v = 0; v < 10; ++v) ref(v) += d.segment(3 * v, 3).norm() / 20.0;
   }
   CHECK(err.isApprox(ref, 1e-10));
-}
-
-TEST_CASE("AttributeVector: regression direction, change by lambda, joint changes", "[model][attribute]") {
-  Random rng(21);
-  const Eigen::Index p = 200, m = 12;
-  const Eigen::MatrixXd alphas = gaussian(p, m, rng);
-  const Eigen::VectorXd wTrue = gaussian(m, 1, rng), w2True = gaussian(m, 1, rng);
-  const Eigen::VectorXd age = (alphas * wTrue).array() + 40.0 + 0.01 * gaussian(p, 1, rng).array();
-  const Eigen::VectorXd weight = (alphas * w2True).array() + 70.0;
-  const auto a = morphage::AttributeVector<double>::fit(alphas, age);
-  // Independent least squares with an explicit intercept column.
-  Eigen::MatrixXd D(p, m + 1);
-  D << alphas, Eigen::VectorXd::Ones(p);
-  const Eigen::VectorXd sol = D.colPivHouseholderQr().solve(age);
-  CHECK(a.direction().isApprox(sol.head(m), 1e-10));
-  CHECK(a.intercept() == Approx(sol(m)).epsilon(1e-10));
-  const Eigen::VectorXd x = gaussian(m, 1, rng);
-  const Eigen::VectorXd y = a.change(x, 5.0);
-  CHECK(a.value(y) - a.value(x) == Approx(5.0).epsilon(1e-12));            // 4.16
-  CHECK((y - x).norm() == Approx(5.0 / a.direction().norm()).epsilon(1e-12));  // least-norm
-  // Joint: age +10 with weight held fixed; the change is the minimum-norm one.
-  const auto b = morphage::AttributeVector<double>::fit(alphas, weight);
-  const Eigen::VectorXd z = morphage::AttributeVector<double>::jointChange({a, b}, x, {10.0, 0.0});
-  CHECK(a.value(z) - a.value(x) == Approx(10.0).epsilon(1e-10));
-  CHECK(b.value(z) - b.value(x) == Approx(0.0).margin(1e-9));
-  Eigen::MatrixXd W(2, m);
-  W << a.direction().transpose(), b.direction().transpose();
-  const Eigen::VectorXd dz = z - x;
-  // Minimum norm <=> dz lies in the row space of W.
-  const Eigen::VectorXd inRow = W.transpose() * (W * W.transpose()).ldlt().solve(W * dz);
-  CHECK((dz - inRow).norm() < 1e-10 * dz.norm());
-  // Underdetermined fit (p < m) returns the minimum-norm solution that interpolates.
-  const Eigen::MatrixXd few = alphas.topRows(6);
-  const auto u = morphage::AttributeVector<double>::fit(few, age.head(6));
-  for (Eigen::Index i = 0; i < 6; ++i) CHECK(u.value(few.row(i).transpose()) == Approx(age(i)).epsilon(1e-10));
-  CHECK_THROWS_AS(morphage::AttributeVector<double>::jointChange({a, a}, x, {1.0, 2.0}), morphage::InvalidArgument);
-}
-
-namespace {
-/// A grid mesh of nx x ny vertices in the plane with triangles.
-void gridMesh(int nx, int ny, Eigen::Matrix<int, Eigen::Dynamic, 3>& F) {
-  F.resize(2 * (nx - 1) * (ny - 1), 3);
-  int f = 0;
-  for (int j = 0; j + 1 < ny; ++j)
-    for (int i = 0; i + 1 < nx; ++i) {
-      const int a = j * nx + i, b = a + 1, c = a + nx, d = c + 1;
-      F.row(f++) << a, b, d;
-      F.row(f++) << a, d, c;
-    }
-}
-}  // namespace
-
-TEST_CASE("SegmentedModel: blended segments leave no seam", "[model][segmented]") {
-  // Population: z-displacements of a 24 x 24 grid, sums of smooth random bumps (correlation
-  // length ~6 edges), plus smooth in-plane jitter.
-  const int nx = 24, ny = 24, nv = nx * ny, m = 60;
-  Eigen::Matrix<int, Eigen::Dynamic, 3> F;
-  gridMesh(nx, ny, F);
-  Random rng(8);
-  RowMatrixd X(m, 3 * nv);
-  for (int s = 0; s < m; ++s) {
-    std::vector<std::array<double, 4>> bumps;
-    for (int b = 0; b < 12; ++b) bumps.push_back({rng.uniform(0, nx), rng.uniform(0, ny), rng.normal(), rng.normal() * 0.2});
-    for (int j = 0; j < ny; ++j)
-      for (int i = 0; i < nx; ++i) {
-        double z = 0, dx = 0;
-        for (const auto& b : bumps) {
-          const double r2 = ((i - b[0]) * (i - b[0]) + (j - b[1]) * (j - b[1])) / 36.0;
-          z += b[2] * std::exp(-r2);
-          dx += b[3] * std::exp(-r2);
-        }
-        const int v = j * nx + i;
-        X(s, 3 * v) = i + dx;
-        X(s, 3 * v + 1) = j;
-        X(s, 3 * v + 2) = z;
-      }
-  }
-  // Four segments: quadrants.
-  std::vector<int> labels(static_cast<std::size_t>(nv));
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) labels[std::size_t(j * nx + i)] = (i < nx / 2 ? 0 : 1) + (j < ny / 2 ? 0 : 2);
-  morphage::SegmentedModelOptions opt;
-  opt.blendIterations = 100;
-  const auto sm = morphage::SegmentedModel<double>::build(X, F, labels, opt);
-  REQUIRE(sm.numSegments() == 4);
-  REQUIRE((sm.weights().rowwise().sum().array() - 1.0).abs().maxCoeff() < 1e-12);
-  // Measure: for an instance v and its mean v0, the deviation d = v - v0 per vertex; on each
-  // mesh edge (a, b) the jump ||d_a - d_b||. "Border" edges join vertices of different labels,
-  // "inside" edges join vertices of the same label. Averaged over 20 random coefficient draws,
-  // the mean border jump must not exceed the mean inside jump (within 10%). Without blending
-  // (hardInstance: every vertex from its own segment's model) it does by a large factor, which
-  // shows the measure detects seams.
-  auto jumps = [&](bool blend, double& border, double& inside) {
-    double sb = 0, si = 0;
-    long nb = 0, ni = 0;
-    Random r(99);
-    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(sm.numComponents());
-    const Eigen::VectorXd v0 = blend ? sm.instance(zero) : sm.hardInstance(zero);
-    for (int t = 0; t < 20; ++t) {
-      Eigen::VectorXd a(sm.numComponents());
-      for (Eigen::Index i = 0; i < a.size(); ++i) a(i) = r.normal();
-      const Eigen::VectorXd d = (blend ? sm.instance(a) : sm.hardInstance(a)) - v0;
-      for (Eigen::Index f = 0; f < F.rows(); ++f)
-        for (int k = 0; k < 3; ++k) {
-          const int u = F(f, k), w = F(f, (k + 1) % 3);
-          const double jmp = (d.segment(3 * u, 3) - d.segment(3 * w, 3)).norm();
-          if (labels[std::size_t(u)] != labels[std::size_t(w)]) {
-            sb += jmp;
-            ++nb;
-          } else {
-            si += jmp;
-            ++ni;
-          }
-        }
-    }
-    border = sb / double(nb);
-    inside = si / double(ni);
-  };
-  double bBlend, iBlend, bHard, iHard;
-  jumps(true, bBlend, iBlend);
-  jumps(false, bHard, iHard);
-  CAPTURE(bBlend, iBlend, bHard, iHard);
-  CHECK(bBlend <= 1.1 * iBlend);
-  CHECK(bHard > 2.0 * iHard);
-  // Coefficients of a training face reproduce it (each segment's PCA holds all its variation).
-  const Eigen::VectorXd face = X.row(3).transpose();
-  CHECK((sm.instance(sm.coefficients(face)) - face).cwiseAbs().maxCoeff() < 1e-8);
-  CHECK(sm.mean().isApprox(Eigen::VectorXd(X.colwise().mean().transpose()), 1e-10));
-}
-
-TEST_CASE("MorphableModel: meshes to model and back", "[model][morphable]") {
-  Random rng(4);
-  std::vector<morphage::TriangleMesh<double>> meshes(6);
-  for (auto& mesh : meshes) {
-    mesh.vertices.resize(5, 3);
-    mesh.colors.resize(5, 3);
-    for (int v = 0; v < 5; ++v)
-      for (int c = 0; c < 3; ++c) {
-        mesh.vertices(v, c) = v + c + 0.3 * rng.normal();
-        mesh.colors(v, c) = 0.5 + 0.1 * rng.normal();
-      }
-    mesh.faces.resize(3, 3);
-    mesh.faces << 0, 1, 2, 0, 2, 3, 0, 3, 4;
-  }
-  const auto mm = morphage::MorphableModel<double>::build(meshes);
-  REQUIRE(mm.hasColor());
-  REQUIRE(mm.numVertices() == 5);
-  const auto alpha = mm.shapeCoefficients(meshes[2]);
-  const auto beta = mm.colorCoefficients(meshes[2]);
-  const auto back = mm.instance(alpha, beta);
-  CHECK(back.vertices.isApprox(meshes[2].vertices, 1e-10));
-  CHECK(back.colors.isApprox(meshes[2].colors, 1e-10));
-  CHECK(back.faces == meshes[0].faces);
-  Eigen::MatrixXd meanV = Eigen::MatrixXd::Zero(5, 3);
-  for (const auto& m : meshes) meanV += m.vertices / 6.0;
-  CHECK(mm.mean().vertices.isApprox(meanV, 1e-12));
-  meshes[1].vertices.conservativeResize(4, 3);
-  CHECK_THROWS_AS(morphage::MorphableModel<double>::build(meshes), morphage::InvalidArgument);
 }

@@ -1,11 +1,10 @@
-// Mean curvature flow, distance transform, shell blending, eyeball (sphere) fit.
+// Mean curvature flow of depth maps against a brute-force solve of the same semi-implicit scheme,
+// its analytic behaviour (planes, a spherical cap), and depth <-> geometry map conversion.
 #include <morphage/core/random.hpp>
-#include <morphage/geometry/distance_transform.hpp>
-#include <morphage/registration/eyeball_fit.hpp>
 #include <morphage/registration/mean_curvature_flow.hpp>
-#include <morphage/registration/shell_blending.hpp>
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <vector>
@@ -177,123 +176,4 @@ TEST_CASE("Depth maps convert to 3D points and back along the viewing rays", "[r
   applyDepthToGeometryMap<double>(G.view(), D2.view(), M.view(), cam);
   const Image<double> G2 = depthToGeometryMap<double>(D2.view(), M.view(), cam);
   for (std::size_t i = 0; i < G.size(); ++i) CHECK(G.pixels()[i] == Approx(G2.pixels()[i]));
-}
-
-TEST_CASE("Distance transform equals brute force; border and view weights", "[registration][edt]") {
-  Random rng(9);
-  for (int trial = 0; trial < 6; ++trial) {
-    const std::size_t w = 5 + std::size_t(rng.uniformInt(20)), h = 3 + std::size_t(rng.uniformInt(20));
-    Image<std::uint8_t> S(w, h, 1, 0);
-    for (auto& v : S.pixels()) v = rng.uniform() < (trial == 0 ? 0.0 : 0.05 * trial) ? 1 : 0;
-    for (bool outside : {false, true}) {
-      const Image<double> d2 = squaredDistanceTransform(S.view(), outside);
-      for (std::size_t y = 0; y < h; ++y)
-        for (std::size_t x = 0; x < w; ++x) {
-          double best = std::numeric_limits<double>::infinity();
-          for (long yy = outside ? -1 : 0; yy < long(h) + (outside ? 1 : 0); ++yy)
-            for (long xx = outside ? -1 : 0; xx < long(w) + (outside ? 1 : 0); ++xx) {
-              const bool in = xx >= 0 && yy >= 0 && xx < long(w) && yy < long(h);
-              if (in ? S(std::size_t(xx), std::size_t(yy)) != 0 : true)
-                best = std::min(best, double((xx - long(x)) * (xx - long(x)) + (yy - long(y)) * (yy - long(y))));
-            }
-          CHECK(d2(x, y) == best);
-        }
-    }
-  }
-  // logistic border weight (2.3): 1/2 at d = o, monotone, -> 1 far inside
-  Image<std::uint8_t> mask(30, 20, 1, 1);
-  mask(10, 10) = 0;
-  const Image<double> dist = borderDistance(mask.view());
-  CHECK(dist(10, 10) == 0.0);
-  CHECK(dist(0, 5) == 1.0);  // the map's edge counts as missing data
-  const Image<double> a = logisticBorderWeight(dist, 3.0, 1.5);
-  CHECK(a(13, 10) == Approx(0.5));
-  CHECK(a(15, 10) > a(13, 10));
-  CHECK(a(10, 10) == Approx(1.0 / (1.0 + std::exp(4.5))));
-  // normals of a tilted plane z = 0.5 x and the view weight (2.4-2.6)
-  Image<double> G(30, 20, 3, 0.0);
-  for (std::size_t y = 0; y < 20; ++y)
-    for (std::size_t x = 0; x < 30; ++x) {
-      G(x, y, 0) = double(x);
-      G(x, y, 1) = double(y);
-      G(x, y, 2) = 0.5 * double(x);
-    }
-  const Image<double> N = geometryNormalMap<double>(G.view(), mask.view());
-  const Eigen::Vector3d nExpected = Eigen::Vector3d(-0.5, 0, 1).normalized();
-  CHECK(N(20, 5, 0) == Approx(nExpected(0)));
-  CHECK(N(20, 5, 2) == Approx(nExpected(2)));
-  const Image<double> b = viewWeight(N, Eigen::Vector3d(0, 0, 2));
-  CHECK(b(20, 5) == Approx(nExpected(2)));
-  CHECK(viewWeight(N, Eigen::Vector3d(0, 0, -1))(20, 5) == 0.0);
-  ShellWeightOptions so;
-  so.offset = 3;
-  so.slope = 1.5;
-  so.lambda1 = 2;
-  so.lambda2 = 0.5;
-  const Image<double> wgt = shellWeights<double>(G.view(), mask.view(), Eigen::Vector3d(0, 0, 1), so);
-  CHECK(wgt(20, 5) == Approx(std::pow(a(20, 5), 2.0) * std::sqrt(nExpected(2))));
-  CHECK(wgt(10, 10) == 0.0);
-}
-
-TEST_CASE("Shell blend is the per-vertex weighted mean (2.7)", "[registration][blend]") {
-  PointMatrix<double> s0(3, 3), s1(3, 3);
-  s0 << 0, 0, 0, 1, 1, 1, 2, 2, 2;
-  s1 << 2, 0, 0, 1, 3, 1, 9, 9, 9;
-  Eigen::VectorXd w0(3), w1(3);
-  w0 << 1, 0.5, 0;
-  w1 << 1, 1.5, 0;
-  const PointMatrix<double> fb = PointMatrix<double>::Constant(3, 3, -1.0);
-  const auto v = blendShells({s0, s1}, {w0, w1}, &fb);
-  CHECK(v(0, 0) == Approx(1.0));
-  CHECK(v(1, 1) == Approx((0.5 * 1 + 1.5 * 3) / 2.0));
-  CHECK(v(2, 0) == -1.0);
-  CHECK_THROWS_AS(blendShells({s0}, {w0, w1}), InvalidArgument);
-  Eigen::VectorXd neg = w0;
-  neg(0) = -1;
-  CHECK_THROWS_AS(blendShells({s0, s1}, {neg, w1}), InvalidArgument);
-}
-
-TEST_CASE("Sphere fit recovers a known sphere from noisy partial points within the noise level", "[registration][sphere]") {
-  Random rng(21);
-  const Eigen::Vector3d c(3.0, -2.0, 10.0);
-  const double R = 12.0, sigma = 0.1;  // mm: an eyeball, 0.1 mm scanner noise
-  PointMatrix<double> P(600, 3);
-  for (Eigen::Index i = 0; i < P.rows(); ++i) {
-    // a cap of half-angle 60 degrees around +z (the visible part of an eye)
-    Eigen::Vector3d d;
-    do d = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
-    while (d.z() < std::cos(M_PI / 3));
-    P.row(i) = (c + R * d + Eigen::Vector3d(rng.normal(0, sigma), rng.normal(0, sigma), rng.normal(0, sigma))).transpose();
-  }
-  const SphereFit f = fitSphere(P);
-  INFO("centre error " << (f.center - c).norm() << " radius error " << std::abs(f.radius - R));
-  CHECK(f.converged);
-  CHECK((f.center - c).norm() < sigma);
-  CHECK(std::abs(f.radius - R) < sigma);
-  CHECK(f.rmsDistance < 1.5 * sigma);
-  // LM reached the minimum of (2.9): the gradient vanishes (finite differences of the objective)
-  auto obj = [&](const Eigen::Vector3d& cc, double r) {
-    double s = 0;
-    for (Eigen::Index i = 0; i < P.rows(); ++i) s += std::pow((P.row(i).transpose() - cc).squaredNorm() - r * r, 2);
-    return s / double(P.rows());
-  };
-  CHECK(f.residual == Approx(obj(f.center, f.radius)).epsilon(1e-9));
-  const double h = 1e-5;
-  for (int k = 0; k < 3; ++k) {
-    Eigen::Vector3d e = Eigen::Vector3d::Zero();
-    e(k) = h;
-    CHECK(std::abs(obj(f.center + e, f.radius) - obj(f.center - e, f.radius)) / (2 * h) < 1e-4 * (1 + f.residual));
-  }
-  // the radius prior pulls a tiny cap's radius to the prior
-  SphereFitOptions o;
-  o.targetRadius = 16.0;
-  o.weight = 1e6;
-  CHECK(std::abs(fitSphere(P, o).radius - 16.0) < 0.05);
-  // projection (2.10) puts points on the sphere, along their rays from the centre
-  const PointMatrix<double> Q = projectOntoSphere(P, f);
-  for (Eigen::Index i = 0; i < Q.rows(); ++i) {
-    CHECK((Q.row(i).transpose() - f.center).norm() == Approx(f.radius));
-    CHECK((Q.row(i).transpose() - f.center).normalized().dot((P.row(i).transpose() - f.center).normalized()) == Approx(1.0));
-  }
-  CHECK_THROWS_AS(fitSphere(PointMatrix<double>(P.topRows(3))), InvalidArgument);
 }

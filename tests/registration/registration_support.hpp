@@ -1,18 +1,26 @@
-// Helpers for the registration tests: subdivision, smooth warps, rigid motions, flip checks.
+// Helpers for the registration tests: the canonical face, subdivision, smooth warps, rigid
+// motions, flip checks.
 #pragma once
 
 #include <morphage/geometry/subdivide.hpp>
 #include <morphage/geometry/triangle_mesh.hpp>
+#include <morphage/io/mesh_io.hpp>
 
 #include <Eigen/Geometry>
 
 #include <cmath>
 #include <map>
+#include <string>
 #include <utility>
+
+#include "support/test_support.hpp"
 
 namespace regtest {
 
 using Mesh = morphage::TriangleMesh<double>;
+
+/// The committed MediaPipe canonical face mesh (468 vertices, 898 triangles, UVs).
+inline Mesh loadFace() { return morphage::readMesh<double>(morphage_test::dataPath("canonical_face.obj")); }
 
 /// Midpoint (1-to-4) subdivision; per-vertex UVs are interpolated too.
 inline Mesh subdivideMidpoint(const Mesh& m) { return morphage::subdivideMidpoint(m); }

@@ -38,7 +38,8 @@ inline std::string readTestFile(const std::string& path) {
 
 inline std::string python() { return MORPHAGE_PYTHON; }
 
-/// Path of the built `morphage` command (tests drive it exactly as users and checkers do).
+/// Path of the built `morphage` command (tests drive it exactly as users and checkers do). Only
+/// tests/cli uses it: test_cli alone depends on the command, module executables never run it.
 inline std::string cli() { return MORPHAGE_CLI; }
 
 /// Runs a shell command and returns its exit status.

@@ -215,7 +215,7 @@ TEST_CASE("mesh_traits: each detector fails exactly for its own requirement", "[
   STATIC_REQUIRE_FALSE(has_set_vertex<ReadOnly>::value);
   STATIC_REQUIRE_FALSE(is_mutable_mesh_v<ReadOnly>);
 
-  STATIC_REQUIRE_FALSE(traits_detail::is_specialised<Unadapted>::value);
+  STATIC_REQUIRE_FALSE(detail::is_specialised<Unadapted>::value);
   STATIC_REQUIRE_FALSE(is_mesh_v<Unadapted>);
   STATIC_REQUIRE_FALSE(is_mesh_v<int>);
 }

@@ -13,8 +13,11 @@
 #include <system_error>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <random>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "morphage/core/error.hpp"
 
@@ -52,8 +55,14 @@ inline void writeAtomically(const std::string& path, const std::function<void(st
   }
 }
 
-/// Reads a whole file into a string; throws IOError when it cannot.
+/// Reads a whole regular file into a string; throws IOError when it cannot (with the OS reason),
+/// and for anything that is not a regular file (a folder, /dev/zero, a FIFO: they could be read
+/// without end).
 inline std::string readFileBytes(const std::string& path) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw IOError(path, std::filesystem::is_directory(st) ? "is a directory, expected a file" : "is not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IOError(path, std::string("cannot open for reading: ") + std::strerror(errno));
   in.seekg(0, std::ios::end);
@@ -64,6 +73,79 @@ inline std::string readFileBytes(const std::string& path) {
   if (size > 0 && !in.read(&bytes[0], size)) throw IOError(path, "read failed");
   return bytes;
 }
+
+/// The files of one command's result, written as a unit: add() queues each file's writer;
+/// commit() writes every file to a temporary next to its target first and renames them into place
+/// only when all were written, so a failure (a full disk, a bad path, an exception in a writer)
+/// leaves none of the targets changed. checkWritable() refuses unusable locations up front, before
+/// a long computation runs.
+class AtomicFileSet {
+public:
+  /// Queues `path`, written by `write` at commit().
+  void add(const std::string& path, std::function<void(std::ostream&)> write, bool binary = true) {
+    for (const auto& e : entries_)
+      if (e.path == path) throw InvalidArgument("AtomicFileSet: " + path + " is written twice");
+    entries_.push_back({path, std::move(write), binary});
+  }
+  /// Queues `path` with the given bytes.
+  void addBytes(const std::string& path, std::string bytes) {
+    auto data = std::make_shared<std::string>(std::move(bytes));
+    add(path, [data](std::ostream& o) { o.write(data->data(), std::streamsize(data->size())); });
+  }
+  /// Throws IOError unless the folder of `path` exists and `path` is not a folder.
+  static void checkWritable(const std::string& path) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::path p(path);
+    const fs::path parent = p.has_parent_path() ? p.parent_path() : fs::path(".");
+    if (!fs::is_directory(parent, ec)) throw IOError(path, "the folder " + parent.string() + " does not exist");
+    if (fs::is_directory(p, ec)) throw IOError(path, "is a directory");
+  }
+  /// Writes all queued files as a unit (see the class comment); the set is empty afterwards.
+  void commit() {
+    for (const auto& e : entries_) checkWritable(e.path);
+    std::vector<std::string> temps;
+    auto cleanup = [&] {
+      for (const auto& t : temps) std::remove(t.c_str());
+    };
+    std::random_device rd;
+    try {
+      for (const auto& e : entries_) {
+        const std::string tmp = e.path + ".tmp" + std::to_string(rd() % 1000000u);
+        std::ofstream out(tmp, e.binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
+        if (!out) throw IOError(e.path, "cannot create temporary file " + tmp + ": " + std::strerror(errno));
+        temps.push_back(tmp);
+        e.write(out);
+        out.flush();
+        if (!out) throw IOError(e.path, "write failed (disk full?)");
+        out.close();
+        if (!out) throw IOError(e.path, "closing the temporary file failed");
+      }
+    } catch (...) {
+      cleanup();
+      entries_.clear();
+      throw;
+    }
+    for (std::size_t i = 0; i < entries_.size(); ++i)
+      if (std::rename(temps[i].c_str(), entries_[i].path.c_str()) != 0) {
+        const std::string reason = std::strerror(errno);
+        for (std::size_t j = i; j < temps.size(); ++j) std::remove(temps[j].c_str());
+        const std::string path = entries_[i].path;
+        entries_.clear();
+        throw IOError(path, "cannot rename temporary file into place: " + reason);
+      }
+    entries_.clear();
+  }
+  std::size_t size() const noexcept { return entries_.size(); }
+
+private:
+  struct Entry {
+    std::string path;
+    std::function<void(std::ostream&)> write;
+    bool binary;
+  };
+  std::vector<Entry> entries_;
+};
 
 /// Writes a whole directory as a unit: `write(tmp)` fills a fresh temporary folder next to
 /// `dir`; on success the folder replaces `dir` (an existing `dir` is moved aside first and

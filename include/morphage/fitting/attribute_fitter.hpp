@@ -99,6 +99,15 @@ public:
     Attr& a = get(name, "setTarget");
     morphage::require(std::isfinite(value), "AttributeFitter::setTarget(" + name + "): target is not finite");
     morphage::require(weight >= 0 && std::isfinite(weight), "AttributeFitter::setTarget(" + name + "): weight must be >= 0");
+    if (a.isSvr) {
+      // An RBF SVR's output is bounded: 0 < K <= 1, so Phi lies within -rho +- sum |coef_j|. A
+      // target outside can never be reached, and the fit would "converge" with nothing changed.
+      const double span = a.svr.coefficients().cwiseAbs().sum(), mid = -double(a.svr.rho());
+      morphage::require(value >= mid - span && value <= mid + span,
+                        "AttributeFitter::setTarget(" + name + "): target " + std::to_string(value) +
+                            " is outside what the model can produce, [" + std::to_string(mid - span) + ", " +
+                            std::to_string(mid + span) + "]");
+    }
     a.mode = Mode::Set;
     a.target = value;
     a.weight = weight;

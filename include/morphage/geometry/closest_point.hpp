@@ -56,7 +56,25 @@ public:
   /// estimatePointCloudNormals with `cloudNormalNeighbours` neighbours).
   /// Throws InvalidArgument for bad input.
   ClosestPointQuery(const PointMatrix<S>& V, const TriangleMatrix& F, int cloudNormalNeighbours = 16)
-      : V_(V), F_(F) {
+      : ClosestPointQuery(V, F, PointMatrix<S>(), cloudNormalNeighbours) {}
+
+  /// As above, with the normals the scan came with (#V by 3, e.g. from its PLY or OBJ file; they
+  /// know which side the sensor saw) used for a point cloud instead of estimated ones; empty:
+  /// estimate. Zero or non-finite given normals are an error.
+  ClosestPointQuery(const PointMatrix<S>& V, const TriangleMatrix& F, const PointMatrix<S>& givenNormals,
+                    int cloudNormalNeighbours = 16)
+      : V_(V), F_(F), given_(givenNormals) {
+    if (given_.rows() != 0) {
+      if (given_.rows() != V.rows())
+        throw InvalidArgument("ClosestPointQuery: " + std::to_string(given_.rows()) + " normals for " +
+                              std::to_string(V.rows()) + " points");
+      morphage::requireFinite(given_, "ClosestPointQuery given normals");
+      for (Eigen::Index i = 0; i < given_.rows(); ++i) {
+        const S len = given_.row(i).norm();
+        if (!(len > S(0))) throw InvalidArgument("ClosestPointQuery: given normal " + std::to_string(i) + " is zero");
+        given_.row(i) /= len;
+      }
+    }
     if (V_.rows() == 0) throw InvalidArgument("ClosestPointQuery: the target has no vertices");
     morphage::requireFinite(V_, "ClosestPointQuery target vertices");
     requireIndicesInRange(F_, V_.rows(), "ClosestPointQuery");
@@ -227,7 +245,7 @@ private:
     PointCloudNormalOptions opt;
     opt.neighbours = std::max(3, neighbours);
     PointCloudNormals<S> est = estimatePointCloudNormals(V_, opt);
-    N_ = std::move(est.normals);
+    N_ = given_.rows() ? given_ : std::move(est.normals);
     boundaryVertex_ = std::move(est.boundary);
     spacing_ = std::move(est.spacing);
     cloud_.rows = &V_;
@@ -237,6 +255,7 @@ private:
 
   PointMatrix<S> V_;
   TriangleMatrix F_;
+  PointMatrix<S> given_;  // normals that came with a point cloud (unit), or empty
   PointMatrix<S> N_, FN_, centroids_;
   S maxRadius_ = 0;
   std::vector<std::uint8_t> boundaryEdgeMask_, boundaryVertex_;

@@ -43,31 +43,7 @@
 #include "morphage/core/atomic_file.hpp"
 #include "morphage/io/png_encoder.hpp"
 
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wunused-function"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic ignored "-Wunused-but-set-variable"
-#pragma GCC diagnostic ignored "-Wsign-compare"
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wimplicit-fallthrough"
-#pragma GCC diagnostic ignored "-Wtype-limits"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wcast-qual"
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wsign-conversion"
-#pragma GCC diagnostic ignored "-Wdouble-promotion"
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wpedantic"
-#if !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wstringop-overflow"
-#else
-#pragma GCC diagnostic ignored "-Wunknown-warning-option"
-#pragma GCC diagnostic ignored "-Wcomma"
-#pragma GCC diagnostic ignored "-Wunused-macros"
-#endif
-#endif
+#include "morphage/io/detail/stb_diagnostics_push.hpp"
 
 #if defined(STBI_INCLUDE_STB_IMAGE_H)
 #define MORPHAGE_STB_IMAGE_PRIVATE 0  // the program's own stb (its implementation section may be here already)
@@ -102,9 +78,7 @@
 #endif
 
 
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
-#endif
+#include "morphage/io/detail/stb_diagnostics_pop.hpp"
 
 namespace morphage {
 

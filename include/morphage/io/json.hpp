@@ -30,6 +30,7 @@
 
 #include "morphage/core/atomic_file.hpp"
 #include "morphage/core/error.hpp"
+#include "morphage/core/number_text.hpp"
 
 namespace morphage {
 
@@ -103,13 +104,12 @@ inline void jsonAppendKey(std::string& path, const std::string& key) {
 
 inline void jsonAppendIndex(std::string& path, std::size_t index) { path += "[" + std::to_string(index) + "]"; }
 
-/// Shortest text that reads back to exactly d (std::to_chars: locale independent).
+/// Shortest text that reads back to exactly d (core/number_text.hpp: std::to_chars, locale
+/// independent; integral values print exactly, so "1234567890123456768" reads back equal).
 inline std::string jsonFormatDouble(double d) {
-  char buf[32];
-  // Fixed notation, when shorter, prints integral values exactly (as printf's %.0f would), so
-  // "1234567890123456768" reads back as an int64 equal to d, never as a different integer.
-  const auto r = std::to_chars(buf, buf + sizeof buf, d);
-  return std::string(buf, r.ptr);
+  std::string s;
+  appendShortest(s, d);
+  return s;
 }
 
 class JsonParser;

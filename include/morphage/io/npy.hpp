@@ -226,9 +226,14 @@ inline NpyHeader parseNpyHeader(const char* data, std::size_t size, std::size_t 
   if (total > avail / isz || total * isz != avail) {
     NpyArray shapeOnly;
     shapeOnly.shape = a.shape;
-    throw fail(std::int64_t(a.dataOffset), "shape " + shapeOnly.shapeString() + " of " + npyTypeName(a.type) +
-                                               " needs " + std::to_string(total) + " elements, the file holds " +
-                                               std::to_string(avail) + " bytes of data");
+    const std::string need = total > std::numeric_limits<std::size_t>::max() / isz
+                                 ? std::string("more than 2^64")
+                                 : std::to_string(total * isz);
+    throw fail(std::int64_t(a.dataOffset), "shape " + shapeOnly.shapeString() + " of " + npyTypeName(a.type) + " (" +
+                                               std::to_string(total) + " elements of " + std::to_string(isz) +
+                                               " bytes) needs " + need + " bytes of data, the file holds " +
+                                               std::to_string(avail) + " bytes (" + std::to_string(avail / isz) +
+                                               " elements)");
   }
   return a;
 }
@@ -416,6 +421,10 @@ std::string npyHeaderBytes(const std::vector<std::size_t>& shape, bool fortranOr
   out += char(header.size() >> 8);
   return out + header;
 }
+
+/// The header of an .npy file (dtype, shape, order), read without the data: check shapes
+/// before reading or allocating anything.
+inline NpyHeader readNpyHeader(const std::string& path) { return detail::openNpy(path).header; }
 
 /// Serialises elements (in the given order) with a version 1.0 header padded to 64 bytes.
 template <class T>

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <filesystem>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -225,11 +226,21 @@ TriangleMesh<Scalar> parsePLY(std::string_view data, const std::string& name = "
     throw fail("not a PLY file (first line is not 'ply')");
   }
   PlyFormat fmt = PlyFormat::Ascii;
+  std::string textureFile;
   bool haveFormat = false, haveEnd = false;
   std::vector<Element> elements;
   while (nextLine(l)) {
     const auto w = splitWords(l.data(), l.data() + l.size());
     if (w.empty()) continue;
+    if (w[0] == "comment" && w.size() >= 3 && w[1] == "TextureFile") {
+      // The texture convention of Meshlab and Blender: "comment TextureFile name" (the rest of the
+      // line, spaces included).
+      const std::string_view rest = l.substr(l.find("TextureFile") + 11);
+      const std::size_t b = rest.find_first_not_of(" \t");
+      textureFile = b == std::string_view::npos ? std::string() : std::string(rest.substr(b));
+      while (!textureFile.empty() && (textureFile.back() == ' ' || textureFile.back() == '\r')) textureFile.pop_back();
+      continue;
+    }
     if (w[0] == "comment" || w[0] == "obj_info") continue;
     if (w[0] == "end_header") { haveEnd = true; break; }
     if (w[0] == "format") {
@@ -331,6 +342,7 @@ TriangleMesh<Scalar> parsePLY(std::string_view data, const std::string& name = "
   }
 
   TriangleMesh<Scalar> m;
+  m.textureFile = textureFile;
   const Eigen::Index V = Eigen::Index(nv);
   m.vertices.setZero(V, 3);
   if (hasN) m.normals.setZero(V, 3);
@@ -445,10 +457,13 @@ TriangleMesh<Scalar> parsePLY(std::string_view data, const std::string& name = "
   return m;
 }
 
-/// Reads a PLY file. Throws IOError or ParseError.
+/// Reads a PLY file. A relative `comment TextureFile` name is taken relative to the file's folder
+/// (as OBJ's map_Kd is). Throws IOError or ParseError.
 template <class Scalar = double>
 TriangleMesh<Scalar> readPLY(const std::string& path) {
-  return parsePLY<Scalar>(readFileBytes(path), path);
+  TriangleMesh<Scalar> m = parsePLY<Scalar>(readFileBytes(path), path);
+  if (!m.textureFile.empty() && !detail::isAbsolute(m.textureFile)) m.textureFile = detail::directoryOf(path) + m.textureFile;
+  return m;
 }
 
 /// PLY bytes for a mesh: float or double positions (as Scalar), optional normals, uchar
@@ -466,6 +481,11 @@ std::string encodePLY(const TriangleMesh<Scalar>& m, const PlyWriteOptions& opti
   std::string s = "ply\nformat ";
   s += ascii ? "ascii" : big ? "binary_big_endian" : "binary_little_endian";
   s += " 1.0\ncomment written by morphage\n";
+  if (!m.textureFile.empty()) {
+    if (m.textureFile.find_first_of("\r\n") != std::string::npos)
+      throw InvalidArgument("writePLY: the texture file name contains a line break");
+    s += "comment TextureFile " + m.textureFile + "\n";
+  }
   s += "element vertex " + std::to_string(m.vertices.rows()) + "\n";
   for (const char* n : {"x", "y", "z"}) s += std::string("property ") + st + " " + n + "\n";
   if (nrm) for (const char* n : {"nx", "ny", "nz"}) s += std::string("property ") + st + " " + n + "\n";
@@ -544,7 +564,17 @@ std::string encodePLY(const TriangleMesh<Scalar>& m, const PlyWriteOptions& opti
 /// Writes a mesh as PLY (binary little endian unless options say otherwise), atomically.
 template <class Scalar>
 void writePLY(const std::string& path, const TriangleMesh<Scalar>& m, const PlyWriteOptions& options = {}) {
-  const std::string bytes = encodePLY(m, options);
+  // The texture as seen from the PLY's folder: relative to it when inside it, else absolute.
+  TriangleMesh<Scalar> named = m;
+  const std::string dir = detail::directoryOf(path);
+  std::string& tex = named.textureFile;
+  if (!tex.empty() && !dir.empty() && tex.compare(0, dir.size(), dir) == 0) tex = tex.substr(dir.size());
+  else if (!tex.empty() && !dir.empty() && !detail::isAbsolute(tex)) {
+    std::error_code ec;
+    const auto absolute = std::filesystem::absolute(tex, ec);
+    if (!ec) tex = absolute.string();
+  }
+  const std::string bytes = encodePLY(named, options);
   writeAtomically(path, [&](std::ostream& o) { o.write(bytes.data(), std::streamsize(bytes.size())); });
 }
 

@@ -25,23 +25,7 @@
 #include "morphage/core/error.hpp"
 #include "morphage/image/image.hpp"
 
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wunused-function"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#pragma GCC diagnostic ignored "-Wsign-compare"
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wimplicit-fallthrough"
-#pragma GCC diagnostic ignored "-Wtype-limits"
-#pragma GCC diagnostic ignored "-Wpedantic"
-#if !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wstringop-overflow"
-#else
-#pragma GCC diagnostic ignored "-Wunknown-warning-option"
-#pragma GCC diagnostic ignored "-Wcomma"
-#endif
-#endif
+#include "morphage/io/detail/stb_diagnostics_push.hpp"
 
 #if defined(INCLUDE_STB_IMAGE_WRITE_H)
 #define MORPHAGE_STB_WRITE_PRIVATE 0
@@ -65,9 +49,7 @@
 #pragma pop_macro("STB_IMAGE_WRITE_IMPLEMENTATION")
 #endif
 
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
-#endif
+#include "morphage/io/detail/stb_diagnostics_pop.hpp"
 
 namespace morphage {
 namespace detail {

@@ -62,8 +62,14 @@ inline bool parseNodes(const std::string& s, std::size_t pos, std::vector<long>&
     p = end + 1;
     errno = 0;
     const double v = std::strtod(p, &end);
-    if (end == p || errno == ERANGE || !std::isfinite(v)) {
-      err = "bad feature value after index " + std::to_string(i);
+    if (end == p) {
+      err = "feature " + std::to_string(i) + ": expected a number after ':', got '" +
+            std::string(p, std::min<std::size_t>(20, std::strlen(p))) + "'";
+      return false;
+    }
+    if (!std::isfinite(v) || (errno == ERANGE && std::fabs(v) > 1)) {
+      err = "feature " + std::to_string(i) + " is " + std::string(p, std::size_t(end - p)) +
+            ", expected a finite number";
       return false;
     }
     idx.push_back(i);
@@ -176,7 +182,8 @@ SVRModel<Scalar> parseLibsvmModel(const std::string& text, const std::string& na
     if (long(coefs.size()) >= totalSv) throw fail("more support vectors than total_sv = " + std::to_string(totalSv));
     char* end = nullptr;
     const double c = std::strtod(line.c_str(), &end);
-    if (end == line.c_str() || !std::isfinite(c)) throw fail("support vector line must start with its coefficient");
+    if (end == line.c_str()) throw fail("support vector line must start with its coefficient");
+    if (!std::isfinite(c)) throw fail("support vector coefficient is " + std::string(line.c_str(), std::size_t(end - line.c_str())) + ", expected a finite number");
     idx.emplace_back();
     val.emplace_back();
     std::string err;
@@ -248,7 +255,9 @@ inline LibsvmData readLibsvmData(const std::string& path, Eigen::Index minCols =
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     char* end = nullptr;
     const double yv = std::strtod(line.c_str(), &end);
-    if (end == line.c_str() || !std::isfinite(yv)) throw ParseError::atLine(path, lineNo, "line must start with a target value");
+    if (end == line.c_str()) throw ParseError::atLine(path, lineNo, "line must start with a target value");
+    if (!std::isfinite(yv))
+      throw ParseError::atLine(path, lineNo, "target value is " + std::string(line.c_str(), std::size_t(end - line.c_str())) + ", expected a finite number");
     idx.emplace_back();
     val.emplace_back();
     std::string err;

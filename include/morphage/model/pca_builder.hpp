@@ -14,6 +14,7 @@
 #include <limits>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "morphage/core/error.hpp"
@@ -55,13 +56,23 @@ PCAModel<Scalar> PCAModel<Scalar>::buildCore(Scalar* data, Index m, Index n, Mat
   const Index colChunk = 2048;
   const Index nChunks = (n + colChunk - 1) / colChunk;
   Vector mean(n);
-  std::vector<char> bad(std::size_t(nChunks), 0);
+  // First non-finite value per chunk as (sample, value index), found before centring smears a
+  // NaN over the whole column.
+  std::vector<std::pair<Index, Index>> bad(std::size_t(nChunks), {-1, -1});
   std::vector<double> sumsq(std::size_t(nChunks), 0.0);
   parallel_for(Index(0), nChunks, [&](Index c) {
     const Index c0 = c * colChunk, w = std::min(colChunk, n - c0);
     Eigen::Matrix<double, Eigen::Dynamic, 1> acc = Eigen::Matrix<double, Eigen::Dynamic, 1>::Zero(w);
     for (Index r = 0; r < m; ++r) acc += X.row(r).segment(c0, w).transpose().template cast<double>();
-    if (!acc.allFinite()) bad[std::size_t(c)] = 1;
+    if (!acc.allFinite()) {
+      for (Index r = 0; r < m && bad[std::size_t(c)].first < 0; ++r)
+        for (Index j = c0; j < c0 + w; ++j)
+          if (!std::isfinite(double(X(r, j)))) {
+            bad[std::size_t(c)] = {r, j};
+            break;
+          }
+      return;
+    }
     double sq = 0;
     for (Index r = 0; r < m; ++r) sq += double(X.row(r).segment(c0, w).template cast<double>().squaredNorm());
     sumsq[std::size_t(c)] = sq;
@@ -69,9 +80,13 @@ PCAModel<Scalar> PCAModel<Scalar>::buildCore(Scalar* data, Index m, Index n, Mat
     mean.segment(c0, w) = acc.template cast<Scalar>();
     for (Index r = 0; r < m; ++r) X.row(r).segment(c0, w) -= mean.segment(c0, w).transpose();
   });
-  for (std::size_t c = 0; c < bad.size(); ++c)
-    if (bad[c]) morphage::requireFinite(X.middleCols(Index(c) * colChunk, std::min(colChunk, n - Index(c) * colChunk)),
-                                      "PCAModel::build samples (columns from " + std::to_string(Index(c) * colChunk) + ")");
+  std::pair<Index, Index> first{-1, -1};
+  for (const auto& b : bad)
+    if (b.first >= 0 && (first.first < 0 || b < first)) first = b;
+  if (first.first >= 0)
+    throw InvalidArgument("PCAModel::build: sample " + std::to_string(first.first) + " (row " +
+                          std::to_string(first.first) + ") has a non-finite value at index " +
+                          std::to_string(first.second) + " (column " + std::to_string(first.second) + ")");
   reportProgress(cb, "mean", 1, 1);
 
   const bool gram = m <= n;

@@ -30,6 +30,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -43,6 +44,7 @@
 #include "morphage/geometry/mesh_arrays.hpp"
 #include "morphage/geometry/normals.hpp"
 #include "morphage/geometry/point_triangle.hpp"
+#include "morphage/geometry/triangle_mesh.hpp"
 #include "morphage/linalg/block_sparse_cholesky.hpp"
 #include "morphage/registration/rigid_alignment.hpp"
 #include "morphage/traits/mesh_traits.hpp"
@@ -75,10 +77,10 @@ struct NonRigidICPOptions {
   double gamma = 1.0;                 ///< weight of the translation part in the stiffness (G)
   double landmarkWeight = 10.0;       ///< beta at the first level; fades linearly to 0 at the last
   int maxIterationsPerLevel = 6;      ///< inner iterations per stiffness level at most
-  double medianChangeTolerance = 2e-4;///< stop a level when the median vertex change < this (x diagonal)
+  double medianChangeTolerance = 2e-4;///< stop a level when the median vertex change < this (x the diagonal of the template as aligned onto the target)
   double normalAngleDegrees = 60.0;   ///< compatible: angle between template and target normal below this
   bool rejectBoundary = true;         ///< compatible: not on a boundary edge/vertex of the target mesh
-  double maxDistance = std::numeric_limits<double>::infinity();  ///< compatible: closer than this (x diagonal)
+  double maxDistance = std::numeric_limits<double>::infinity();  ///< compatible: closer than this (x the aligned template's diagonal)
   double robustScale = 3.0;           ///< Cauchy weight scale = robustScale x median match distance
   int compatibleCandidates = 16;      ///< nearest triangles/points tried when the closest is incompatible
   bool initialSimilarityFromLandmarks = true;  ///< with >= 3 landmarks, start from their Umeyama similarity
@@ -86,6 +88,10 @@ struct NonRigidICPOptions {
   std::vector<double> vertexDataWeight; ///< optional per-vertex data weight (#V, >= 0; 0 = no data term)
   bool factorizeInFloat = true;       ///< float factor as preconditioner of CG in double (about 2.5x faster)
   int refinementSteps = 8;            ///< float factorisation: at most this many preconditioned CG steps in double
+  /// A level whose last iteration matched fewer than this fraction of the template's vertices
+  /// (with data weight) has not registered anything: it is reported as not converged, whatever
+  /// its vertex changes say (a template pulled by nothing does not move, and "converges").
+  double minMatchedFraction = 0.25;
 };
 
 /// What one stiffness level did.
@@ -154,13 +160,31 @@ public:
   std::size_t numVertices() const noexcept { return std::size_t(V0_.rows()); }
 
   /// Point landmarks (template vertex -> target point); replaces earlier ones.
+  /// Throws InvalidArgument for a vertex given twice (one vertex cannot reach two targets) and,
+  /// when the start is their similarity (>= 3 landmarks), for landmarks that are (nearly)
+  /// collinear on the template or on the target: a similarity is not determined by them.
   void setLandmarks(std::vector<PointLandmark> landmarks) {
+    std::vector<std::int64_t> seen;
+    for (const auto& l : landmarks) seen.push_back(l.vertex);
+    std::sort(seen.begin(), seen.end());
+    for (std::size_t i = 1; i < seen.size(); ++i)
+      if (seen[i] == seen[i - 1])
+        throw InvalidArgument("NonRigidICP landmarks: vertex " + std::to_string(seen[i]) + " is given twice");
     for (const auto& l : landmarks) {
       if (l.vertex < 0 || l.vertex >= V0_.rows())
         throw InvalidArgument("NonRigidICP landmark: vertex " + std::to_string(l.vertex) + " outside 0.." +
                               std::to_string(V0_.rows() - 1));
       if (!l.target.allFinite() || !std::isfinite(l.weight) || l.weight < 0)
         throw InvalidArgument("NonRigidICP landmark at vertex " + std::to_string(l.vertex) + ": non-finite target or bad weight");
+    }
+    if (options_.initialSimilarityFromLandmarks && landmarks.size() >= 3) {
+      PointMatrix<double> a(Eigen::Index(landmarks.size()), 3), b(Eigen::Index(landmarks.size()), 3);
+      for (std::size_t l = 0; l < landmarks.size(); ++l) {
+        a.row(Eigen::Index(l)) = V0_.row(Eigen::Index(landmarks[l].vertex)).template cast<double>();
+        b.row(Eigen::Index(l)) = landmarks[l].target.transpose();
+      }
+      requireSpread(a, "template vertices");
+      requireSpread(b, "target points");
     }
     landmarks_ = std::move(landmarks);
   }
@@ -186,15 +210,36 @@ public:
   NonRigidICPResult<Scalar> compute(const TargetMesh& target, const ProgressCallback& progress = {}) {
     const auto V = validatedVertices(target, "NonRigidICP target");
     const auto F = validatedFaces(target, std::size_t(V.rows()), "NonRigidICP target");
-    return compute(PointMatrix<double>(V.template cast<double>()), F, progress);
+    // A point cloud that comes with its normals (TriangleMesh read from a PLY/OBJ with them) is
+    // matched with those, not with estimated ones.
+    if constexpr (std::is_same<TargetMesh, TriangleMesh<mesh_scalar_t<TargetMesh>>>::value)
+      if (F.rows() == 0 && target.hasNormals())
+        return compute(PointMatrix<double>(V.template cast<double>()), F,
+                       PointMatrix<double>(target.normals.template cast<double>()), progress);
+    return compute(PointMatrix<double>(V.template cast<double>()), F, PointMatrix<double>(), progress);
   }
 
   /// Registers onto a target given as arrays (#V by 3 vertices; #F by 3 faces or empty for a cloud).
   NonRigidICPResult<Scalar> compute(const PointMatrix<double>& targetV, const TriangleMatrix& targetF,
                                     const ProgressCallback& progress = {}) {
+    return compute(targetV, targetF, PointMatrix<double>(), progress);
+  }
+
+  /// As above, with the target's own vertex normals (#V by 3, used for point clouds; empty:
+  /// estimated by estimatePointCloudNormals).
+  NonRigidICPResult<Scalar> compute(const PointMatrix<double>& targetV, const TriangleMatrix& targetF,
+                                    const PointMatrix<double>& targetNormals, const ProgressCallback& progress = {}) {
     const auto tStart = std::chrono::steady_clock::now();
+    morphage::requireFinite(targetV, "NonRigidICP target vertices");
+    if (targetV.rows() < 3) throw InvalidArgument("NonRigidICP: the target has " + std::to_string(targetV.rows()) + " points, need at least 3");
+    {
+      const Eigen::RowVector3d lo = targetV.colwise().minCoeff(), hi = targetV.colwise().maxCoeff();
+      if (!((hi - lo).norm() > 1e-9 * diagonal_))
+        throw InvalidArgument("NonRigidICP: all target points coincide (bounding box diagonal " +
+                              std::to_string((hi - lo).norm()) + "): nothing to register onto");
+    }
     const PointMatrix<double> Tn = (targetV.rowwise() - center_.transpose()) / diagonal_;
-    const ClosestPointQuery<double> query(Tn, targetF);
+    const ClosestPointQuery<double> query(Tn, targetF, targetNormals);
     const Eigen::Index n = V0_.rows();
     // Homogeneous template coordinates v^_i = [v_i; 1] in the normalised frame.
     Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor> Vh(n, 4);
@@ -204,6 +249,9 @@ public:
     Eigen::MatrixXd X(4 * n, 3);
     Eigen::Matrix<double, 4, 3> X0 = Eigen::Matrix<double, 4, 3>::Zero();
     X0.topRows<3>().setIdentity();
+    // Tolerances are relative to the size of the template as aligned onto the target, so a template
+    // given in other units than its target (mm vs m) converges exactly as one in the same units.
+    double alignedScale = 1.0;
     if (options_.initialSimilarityFromLandmarks && landmarks_.size() >= 3) {
       PointMatrix<double> a(Eigen::Index(landmarks_.size()), 3), b(Eigen::Index(landmarks_.size()), 3);
       for (std::size_t l = 0; l < landmarks_.size(); ++l) {
@@ -211,6 +259,7 @@ public:
         b.row(Eigen::Index(l)) = ((landmarks_[l].target - center_) / diagonal_).transpose();
       }
       const SimilarityTransform<double> T = umeyamaTransform<double>(a, b, true);
+      alignedScale = T.scale;
       X0.topRows<3>() = (T.scale * T.rotation).transpose();
       X0.row(3) = T.translation.transpose();
     }
@@ -223,7 +272,7 @@ public:
     const std::size_t totalSteps = levels * std::size_t(options_.maxIterationsPerLevel);
     std::size_t step = 0;
     const double minCos = std::cos(options_.normalAngleDegrees * kPi / 180.0);
-    const double maxDist = options_.maxDistance;  // already relative to the diagonal
+    const double maxDist = options_.maxDistance * alignedScale;  // relative to the aligned template's diagonal
     PointMatrix<double> P = positions(Vh, X);
     std::vector<ClosestPoint<double>> match(static_cast<std::size_t>(n));
     std::vector<double> w(static_cast<std::size_t>(n));
@@ -277,12 +326,13 @@ public:
         X = Xnew;
         P = Pnew;
         lr.iterations = it + 1;
-        if (median(change) < options_.medianChangeTolerance) {
-          lr.converged = true;
+        if (median(change) < options_.medianChangeTolerance * alignedScale) {
+          lr.converged = lr.matchedFraction >= options_.minMatchedFraction;
           step += std::size_t(options_.maxIterationsPerLevel - it - 1);
           break;
         }
       }
+      if (lr.matchedFraction < options_.minMatchedFraction) lr.converged = false;
       rep.iterations += lr.iterations;
       rep.converged = rep.converged && lr.converged;
       rep.levels.push_back(lr);
@@ -340,6 +390,18 @@ private:
     return v[m];
   }
 
+  // Landmark points must span a plane: the second singular value of the centred points is at
+  // least 1e-3 of the first (otherwise the similarity's rotation is undetermined).
+  static void requireSpread(const PointMatrix<double>& P, const char* what) {
+    const Eigen::RowVector3d c = P.colwise().mean();
+    const Eigen::MatrixXd D = P.rowwise() - c;
+    const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::MatrixXd>(D).singularValues();
+    if (!(sv(0) > 0) || sv(1) < 1e-3 * sv(0))
+      throw InvalidArgument(std::string("NonRigidICP landmarks: the ") + what + " are " +
+                            (sv(0) > 0 ? "(nearly) collinear" : "all at one point") +
+                            ": at least three landmarks must span a plane to determine the start similarity");
+  }
+
   void validateOptions() const {
     const auto& o = options_;
     if (o.stiffness.empty()) throw InvalidArgument("NonRigidICP: the stiffness schedule is empty");
@@ -347,6 +409,13 @@ private:
       if (!(o.stiffness[k] > 0) || !std::isfinite(o.stiffness[k]))
         throw InvalidArgument("NonRigidICP: stiffness " + std::to_string(k) + " is " + std::to_string(o.stiffness[k]) +
                               ", expected a positive number");
+    for (std::size_t k = 1; k < o.stiffness.size(); ++k)
+      if (o.stiffness[k] > o.stiffness[k - 1])
+        throw InvalidArgument("NonRigidICP: the stiffness schedule must not increase (Algorithm 1 relaxes it), but level " +
+                              std::to_string(k) + " has " + std::to_string(o.stiffness[k]) + " after " +
+                              std::to_string(o.stiffness[k - 1]));
+    if (!(o.minMatchedFraction >= 0 && o.minMatchedFraction <= 1))
+      throw InvalidArgument("NonRigidICP: minMatchedFraction must be in [0, 1]");
     if (o.maxIterationsPerLevel < 1) throw InvalidArgument("NonRigidICP: maxIterationsPerLevel must be >= 1");
     if (!(o.gamma > 0)) throw InvalidArgument("NonRigidICP: gamma must be positive");
     if (!(o.landmarkWeight >= 0)) throw InvalidArgument("NonRigidICP: landmarkWeight must be >= 0");

@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -52,6 +53,38 @@ public:
     if (!(width_ >= 0) || !std::isfinite(double(width_)))
       throw InvalidArgument("BezierBand: band width must be finite and >= 0, got " + std::to_string(double(width_)));
     buildArcTable();
+  }
+
+  /// The exact piece of the spline between parameters t0 < t1 (in [0, k]) as a new spline of
+  /// the segments it crosses, each cut by de Casteljau subdivision: the same curve, still C1
+  /// where the original is. Same band width.
+  BezierBand piece(Scalar t0, Scalar t1) const {
+    const int k = segments();
+    t0 = std::clamp(t0, Scalar(0), Scalar(k));
+    t1 = std::clamp(t1, Scalar(0), Scalar(k));
+    if (!(t1 > t0)) throw InvalidArgument("BezierBand::piece: need t0 < t1 within [0, " + std::to_string(k) + "]");
+    const int s0 = std::min(int(std::floor(t0)), k - 1);
+    const int s1 = std::max(s0, std::min(int(std::ceil(t1)) - 1, k - 1));
+    Points out;
+    for (int s = s0; s <= s1; ++s) {
+      const Scalar a = std::max(t0 - Scalar(s), Scalar(0)), b = std::min(t1 - Scalar(s), Scalar(1));
+      std::array<Point, 4> q = {cp_[3 * s], cp_[3 * s + 1], cp_[3 * s + 2], cp_[3 * s + 3]};
+      // Keep [b-part of [0, 1]]: split at b, take the left; then split that at a / b, take the right.
+      if (b < Scalar(1)) q = splitLeft(q, b);
+      if (a > Scalar(0)) q = splitRight(q, a / b);
+      for (int i = (s == s0 ? 0 : 1); i < 4; ++i) out.push_back(q[std::size_t(i)]);
+    }
+    return BezierBand(std::move(out), width_);
+  }
+
+  /// The middle `fraction` of the curve by arc length (0 < fraction <= 1): a wrinkle that has
+  /// not yet grown to its full length (thesis 5.4.1, lengths per age).
+  BezierBand centredPiece(Scalar fraction) const {
+    if (!(fraction > Scalar(0)) || fraction > Scalar(1))
+      throw InvalidArgument("BezierBand::centredPiece: fraction must be in (0, 1], got " + std::to_string(double(fraction)));
+    if (fraction == Scalar(1)) return *this;
+    const Scalar L = length(), cut = (Scalar(1) - fraction) * L / Scalar(2);
+    return piece(parameterAtLength(cut), parameterAtLength(L - cut));
   }
 
   /// Number of cubic segments k.
@@ -297,6 +330,18 @@ public:
   }
 
 private:
+  // de Casteljau: the control points of [0, x] and [x, 1] of one cubic segment.
+  static std::array<Point, 4> splitLeft(const std::array<Point, 4>& p, Scalar x) {
+    const Point a = p[0] + x * (p[1] - p[0]), b = p[1] + x * (p[2] - p[1]), c = p[2] + x * (p[3] - p[2]);
+    const Point d = a + x * (b - a), e = b + x * (c - b);
+    return {p[0], a, d, d + x * (e - d)};
+  }
+  static std::array<Point, 4> splitRight(const std::array<Point, 4>& p, Scalar x) {
+    const Point a = p[0] + x * (p[1] - p[0]), b = p[1] + x * (p[2] - p[1]), c = p[2] + x * (p[3] - p[2]);
+    const Point d = a + x * (b - a), e = b + x * (c - b);
+    return {d + x * (e - d), e, c, p[3]};
+  }
+
   void locate(Scalar t, int& s, Scalar& x) const {
     if (cp_.empty()) throw InvalidArgument("BezierBand: empty spline");
     const int k = segments();

@@ -31,6 +31,7 @@ inline const std::vector<std::string>& wrinkleRegionCodes() {
 /// pixels (u to the right, v down), its region code, and for sampled wrinkles the mean
 /// occurrence probability (eq. 5.11; NaN when not set).
 struct LabeledWrinkle {
+  std::string id;  ///< optional identifier (sampled progressions: the same wrinkle at every age)
   std::string region;
   std::vector<Eigen::Vector2d> controlPoints;
   double probability = std::numeric_limits<double>::quiet_NaN();

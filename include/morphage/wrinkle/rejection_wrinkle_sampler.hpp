@@ -96,9 +96,20 @@ public:
       throw InvalidArgument("RejectionWrinkleSampler: occurrence map is " + std::to_string(occurrence.width()) + "x" +
                             std::to_string(occurrence.height()) + " but distance/length maps are " +
                             std::to_string(maps.width) + "x" + std::to_string(maps.height));
-    if (!(opt.stepLength > 0) || !(opt.maxTurn >= 0) || opt.turnSamples < 0 || !(opt.lengthTolerance > 0) ||
-        !(opt.separation >= 0) || !(opt.deletionScale > 0) || !(opt.segmentLength > 0) || opt.maxAttempts < 1)
-      throw InvalidArgument("RejectionWrinkleSampler: options out of range");
+    auto check = [](bool ok, const char* name, double value, const char* expected) {
+      if (!ok || !std::isfinite(value))
+        throw InvalidArgument(std::string("RejectionWrinkleSampler: option ") + name + " is " + std::to_string(value) +
+                              ", expected " + expected);
+    };
+    check(opt.stepLength > 0, "stepLength", opt.stepLength, "> 0 pixels");
+    check(opt.maxTurn >= 0, "maxTurn", opt.maxTurn, ">= 0 radians");
+    check(opt.turnSamples >= 0, "turnSamples", opt.turnSamples, ">= 0");
+    check(opt.lengthTolerance > 0, "lengthTolerance", opt.lengthTolerance, "> 0");
+    check(opt.separation >= 0, "separation (--separation)", opt.separation, ">= 0");
+    check(opt.deletionScale > 0, "deletionScale", opt.deletionScale, "> 0");
+    check(opt.segmentLength > 0, "segmentLength", opt.segmentLength, "> 0 pixels");
+    check(opt.maxAttempts >= 1, "maxAttempts (--max-attempts)", double(opt.maxAttempts), ">= 1");
+    check(opt.minLength >= 0, "minLength", opt.minLength, ">= 0 pixels");
     maxP_ = double(map_.maximum());
   }
 
@@ -129,6 +140,56 @@ public:
     for (double a : ages)
       shown.push_back(std::min(int(r.wrinkles.size()), int(std::lround(count_.mean(a)))));
     return r;
+  }
+
+  /// Wrinkles of one face at several ages (successive occurrence, 5.4.1).
+  struct Progression {
+    Result oldest;                                     ///< the constellation at the oldest age, most probable first
+    std::vector<double> ages;                          ///< as given
+    std::vector<int> counts;                           ///< per age: the first counts[i] wrinkles of `oldest` are present
+    std::vector<std::vector<BezierBand<double>>> curves;  ///< per age: those wrinkles, shortened to the age's length
+  };
+
+  /// Nested constellations for `ages` (any order, each in [0, 150]): one constellation is sampled
+  /// for the oldest age and ordered by probability (eq. 5.11); the count at every age is
+  /// round(m(a) + s(a) z) with one z ~ N(0, 1) per face, clamped to [0, oldest], made
+  /// non-decreasing in the age, so a wrinkle present at an age is present at every later one and
+  /// each age's mean count over faces is the count model's m(a). Each present wrinkle is cut to
+  /// the middle l(a) / l(a_max) of its length (length model, ratio clamped to [0.25, 1]).
+  Progression sampleNested(const std::vector<double>& ages, std::uint64_t seed) const {
+    if (ages.empty()) throw InvalidArgument("RejectionWrinkleSampler::sampleNested: no ages");
+    for (double a : ages)
+      if (!std::isfinite(a) || a < 0 || a > 150)
+        throw InvalidArgument("RejectionWrinkleSampler::sampleNested: age " + std::to_string(a) + " outside [0, 150]");
+    const double maxAge = *std::max_element(ages.begin(), ages.end());
+    Random rng(seed);
+    const double z = rng.normal();
+    auto countAt = [&](double a) {
+      return int(std::max(0.0, std::round(count_.mean(a) + std::sqrt(count_.variance(a)) * z)));
+    };
+    Progression p;
+    p.ages = ages;
+    p.oldest = run(countAt(maxAge), maxAge, rng, {});
+    const int have = int(p.oldest.wrinkles.size());
+    std::vector<std::size_t> order(ages.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return ages[a] < ages[b]; });
+    p.counts.assign(ages.size(), 0);
+    int running = 0;
+    for (std::size_t i : order) {
+      running = std::max(running, std::min(have, countAt(ages[i])));
+      p.counts[i] = running;
+    }
+    p.curves.resize(ages.size());
+    for (std::size_t i = 0; i < ages.size(); ++i)
+      for (int w = 0; w < p.counts[i]; ++w) {
+        const BezierBand<double>& c = p.oldest.wrinkles[std::size_t(w)].curve;
+        const Eigen::Vector2d mid = c.point(0.5 * c.segments());
+        const double lOld = maps_.lengthAt(mid.x(), mid.y(), maxAge), lNow = maps_.lengthAt(mid.x(), mid.y(), ages[i]);
+        const double ratio = lOld > 0 ? std::clamp(lNow / lOld, 0.25, 1.0) : 1.0;
+        p.curves[i].push_back(c.centredPiece(ratio));
+      }
+    return p;
   }
 
   /// Mean occurrence probability along a curve (eq. 5.11), n = max(8, length) points.

@@ -5,11 +5,11 @@
 ///
 ///     {"texture_size": [W, H],
 ///      "faces": [{"id": "f001", "age": 45,
-///                 "wrinkles": [{"region": "HF", "control_points": [[u, v], ...], "probability": 0.8}]}],
+///                 "wrinkles": [{"id": "w3", "region": "HF", "control_points": [[u, v], ...], "probability": 0.8}]}],
 ///      ...any further top-level members (kept by tools that copy the file)}
 ///
 /// Control points are in texture pixels (u to the right, v down), 3k+1 per wrinkle (a cubic
-/// Bezier spline); `id`, `region` and `probability` are optional. Ages must lie in [0, 150] and
+/// Bezier spline); The face and wrinkle `id`, `region` and `probability` are optional. Ages must lie in [0, 150] and
 /// control points within a quarter of the texture size of it (labeling noise is fine, a point far
 /// outside is an error in the file).
 #pragma once
@@ -39,6 +39,7 @@ inline JsonValue labeledCurvesToJson(const LabeledCurveSet& set, const JsonValue
     JsonValue ws = JsonValue::array();
     for (const auto& w : f.wrinkles) {
       JsonValue jw = JsonValue::object();
+      if (!w.id.empty()) jw.set("id", w.id);
       jw.set("region", w.region);
       JsonValue cps = JsonValue::array();
       for (const auto& p : w.controlPoints) {
@@ -86,6 +87,7 @@ inline LabeledCurveSet labeledCurvesFromJson(const JsonValue& j) {
       for (std::size_t wi = 0; wi < ws->size(); ++wi) {
         const JsonValue& w = ws->at(wi);
         LabeledWrinkle lw;
+        lw.id = w.getString("id", "");
         lw.region = w.getString("region", "");
         const JsonValue& cps = w.at("control_points");
         for (std::size_t pi = 0; pi < cps.size(); ++pi) {
