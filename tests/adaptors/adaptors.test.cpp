@@ -170,7 +170,7 @@ TEMPLATE_TEST_CASE("TriangleMesh: traits, validation, cast", "[adaptors][triangl
 
   m.faces(1, 2) = 4;
   CHECK_THROWS_MATCHES(m.validate(), InvalidArgument,
-                       Catch::Matchers::Message("TriangleMesh: face 1 corner 2 references vertex 4 of 4"));
+                       Catch::Matchers::Message("TriangleMesh: face 1 corner 2 references vertex 4, expected 0..3 (4 vertices)"));
   m.faces(1, 2) = 3;
   m.vertices(2, 1) = std::numeric_limits<TestType>::infinity();
   CHECK_THROWS_AS(m.validate(), InvalidArgument);
@@ -185,7 +185,7 @@ TEMPLATE_TEST_CASE("TriangleMesh: traits, validation, cast", "[adaptors][triangl
   CHECK_FALSE(m.hasPerVertexUVs());
   m.uvFaces(0, 0) = 5;
   CHECK_THROWS_MATCHES(m.validate(), InvalidArgument,
-                       Catch::Matchers::Message("TriangleMesh: uv face 0 references uv 5 of 5"));
+                       Catch::Matchers::Message("TriangleMesh: uv face 0 corner 0 references uv 5, expected 0..4 (5 uvs)"));
   m.uvFaces(0, 0) = 0;
 
   const auto other = m.template cast<std::conditional_t<std::is_same<TestType, float>::value, double, float>>();

@@ -47,7 +47,7 @@ TEST_CASE("CLI: absurd sizes are refused at once, out-of-range options exit non-
   const auto t0 = std::chrono::steady_clock::now();
   CHECK(exitCode(cliCmd("parzen --points '" + pts + "' --size 8192x8192x4 --sigma-s 5 --sigma-phi 2 --max-memory 1G --out '" + dir +
                         "/p.npy' 2> /dev/null")) == 1);
-  CHECK(exitCode(cliCmd("bspline --points '" + pts + "' --size 30000x30000 --max-memory 1G --out '" + dir +
+  CHECK(exitCode(cliCmd("bspline --points '" + pts + "' --size 30000x30000 --levels 12 --max-memory 1G --out '" + dir +
                         "/b.npy' 2> /dev/null")) == 1);
   CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 5.0);
   CHECK_FALSE(fs::exists(dir + "/p.npy"));

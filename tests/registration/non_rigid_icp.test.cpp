@@ -155,3 +155,55 @@ TEST_CASE("NonRigidICP: zero data weight leaves a region to the stiffness; line 
   // with a rigid truth, the unobserved part follows rigidly: still close
   CHECK((rp.vertices - w.truth.vertices).rowwise().norm().mean() < 0.01 * diag);
 }
+
+TEST_CASE("NonRigidICP: degenerate landmarks and targets are refused; no match is not convergence",
+          "[registration][nicp][inputs]") {
+  const WarpCase w = makeWarpCase(0.04, 0.2);
+  NonRigidICP<Mesh> nicp(w.templ);
+  // a vertex given twice
+  auto dup = landmarksOf(w, {1, 152, 33});
+  dup.push_back({1, w.truth.vertices.row(2).transpose(), 1.0});
+  CHECK_THROWS_WITH(nicp.setLandmarks(dup), Catch::Contains("given twice"));
+  // collinear targets: three points on a line
+  std::vector<PointLandmark> line = {{1, Eigen::Vector3d(0, 0, 0), 1.0}, {152, Eigen::Vector3d(1, 0, 0), 1.0},
+                                     {33, Eigen::Vector3d(2, 0, 0), 1.0}};
+  CHECK_THROWS_WITH(nicp.setLandmarks(line), Catch::Contains("collinear"));
+  // an increasing stiffness schedule
+  NonRigidICPOptions up;
+  up.stiffness = {1, 5};
+  CHECK_THROWS_WITH(NonRigidICP<Mesh>(w.templ, up), Catch::Contains("must not increase"));
+  // a target whose points coincide
+  PointMatrix<double> same = PointMatrix<double>::Constant(50, 3, 1.0);
+  CHECK_THROWS_WITH(nicp.compute(same, TriangleMatrix(0, 3)), Catch::Contains("coincide"));
+  // a target nowhere near (every correspondence rejected by distance): not converged
+  NonRigidICPOptions far;
+  far.stiffness = {50, 20};
+  far.maxDistance = 1e-6;
+  NonRigidICP<Mesh> lonely(w.templ, far);
+  const auto res = lonely.compute(w.truth);
+  CHECK_FALSE(res.report.converged);
+  for (const auto& l : res.report.levels) CHECK(l.matchedFraction < far.minMatchedFraction);
+}
+
+TEST_CASE("NonRigidICP: a template in other units than its target converges the same way", "[registration][nicp][units]") {
+  const WarpCase w = makeWarpCase(0.05, 0.3);
+  const Mesh target = w.truth;
+  NonRigidICPOptions opt;
+  opt.stiffness = {50, 20, 5, 2};
+  std::vector<int> iterations;
+  std::vector<PointMatrix<double>> results;
+  for (double unit : {1.0, 100.0, 1e-4}) {
+    Mesh t = w.templ;
+    t.vertices *= unit;  // the same template given in other units
+    NonRigidICP<Mesh> nicp(t, opt);
+    nicp.setLandmarks(landmarksOf(w, {1, 152, 33, 263, 61, 291, 10}));
+    const auto r = nicp.compute(target);
+    iterations.push_back(r.report.iterations);
+    results.push_back(r.vertices);
+  }
+  INFO(iterations[0] << " " << iterations[1] << " " << iterations[2]);
+  CHECK(iterations[1] == iterations[0]);
+  CHECK(iterations[2] == iterations[0]);
+  const double diag = regtest::bboxDiagonal(target.vertices);
+  for (std::size_t k = 1; k < results.size(); ++k) CHECK((results[k] - results[0]).rowwise().norm().maxCoeff() < 1e-4 * diag);
+}

@@ -58,11 +58,17 @@ inline void writeAtomically(const std::string& path, const std::function<void(st
 /// Reads a whole regular file into a string; throws IOError when it cannot (with the OS reason),
 /// and for anything that is not a regular file (a folder, /dev/zero, a FIFO: they could be read
 /// without end).
-inline std::string readFileBytes(const std::string& path) {
+/// Throws IOError when `path` exists but is not a regular file (a folder, a device such as
+/// /dev/zero, a FIFO): readers call it before reading, so nothing is read without end.
+inline void requireRegularFile(const std::string& path) {
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
   if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
     throw IOError(path, std::filesystem::is_directory(st) ? "is a directory, expected a file" : "is not a regular file");
+}
+
+inline std::string readFileBytes(const std::string& path) {
+  requireRegularFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IOError(path, std::string("cannot open for reading: ") + std::strerror(errno));
   in.seekg(0, std::ios::end);

@@ -109,31 +109,38 @@ inline void requireFinite(const Eigen::DenseBase<Derived>& m, const std::string&
                               std::to_string(c) + ")");
 }
 
+/// Throws InvalidArgument unless 0 <= value < count: "<what> references <element> <value>,
+/// expected 0..<count-1> (<count> <countName>)".
+inline void requireIndexInRange(long long value, long long count, const std::string& what,
+                                const char* element = "vertex", const char* countName = "vertices") {
+  if (value < 0 || value >= count)
+    throw InvalidArgument(what + " references " + element + " " + std::to_string(value) + ", expected 0.." +
+                          std::to_string(count - 1) + " (" + std::to_string(count) + " " + countName + ")");
+}
+
 /// Throws InvalidArgument unless every entry of `indices` (one element per row: a triangle, an
 /// edge, ...) lies in [0, count), naming the first bad one, e.g.
-/// "TriangleMesh: face 12 corner 2 is 530, expected 0..467 (468 vertices)".
+/// "TriangleMesh: face 12 corner 2 references vertex 530, expected 0..467 (468 vertices)".
 template <class Derived>
 inline void requireIndicesInRange(const Eigen::DenseBase<Derived>& indices, long long count, const std::string& what,
-                                  const char* rowName = "face", const char* countName = "vertices") {
+                                  const char* rowName = "face", const char* element = "vertex",
+                                  const char* countName = "vertices") {
   for (Eigen::Index r = 0; r < indices.rows(); ++r)
     for (Eigen::Index c = 0; c < indices.cols(); ++c) {
       const long long v = static_cast<long long>(indices(r, c));
       if (v < 0 || v >= count)
-        throw InvalidArgument(what + ": " + rowName + " " + std::to_string(r) + " corner " + std::to_string(c) +
-                              " is " + std::to_string(v) + ", expected 0.." + std::to_string(count - 1) + " (" +
-                              std::to_string(count) + " " + countName + ")");
+        requireIndexInRange(v, count, what + ": " + rowName + " " + std::to_string(r) + " corner " + std::to_string(c),
+                            element, countName);
     }
 }
 
-/// The same for a plain list of indices ("what: index 3 is -1, expected 0..9 (10 vertices)").
+/// The same for a plain list of indices ("what: index 3 references vertex -1, expected ...").
 template <class Int>
 inline void requireIndicesInRange(const std::vector<Int>& indices, long long count, const std::string& what,
-                                  const char* countName = "vertices") {
+                                  const char* element = "vertex", const char* countName = "vertices") {
   for (std::size_t i = 0; i < indices.size(); ++i) {
     const long long v = static_cast<long long>(indices[i]);
-    if (v < 0 || v >= count)
-      throw InvalidArgument(what + ": index " + std::to_string(i) + " is " + std::to_string(v) + ", expected 0.." +
-                            std::to_string(count - 1) + " (" + std::to_string(count) + " " + countName + ")");
+    if (v < 0 || v >= count) requireIndexInRange(v, count, what + ": index " + std::to_string(i), element, countName);
   }
 }
 

@@ -58,8 +58,11 @@ TriangleMatrix validatedFaces(const M& mesh, std::size_t numVertices, const std:
   for (std::size_t f = 0; f < n; ++f) {
     const auto t = tr::face(mesh, f);
     Eigen::Matrix<long long, 1, 3> row;
-    for (int k = 0; k < 3; ++k) row(k) = static_cast<long long>(t[std::size_t(k)]);
-    requireIndicesInRange(row, static_cast<long long>(numVertices), what + ": face " + std::to_string(f), "triangle");
+    for (int k = 0; k < 3; ++k) {
+      row(k) = static_cast<long long>(t[std::size_t(k)]);
+      requireIndexInRange(row(k), static_cast<long long>(numVertices),
+                          what + ": face " + std::to_string(f) + " corner " + std::to_string(k));
+    }
     F.row(Eigen::Index(f)) = row.cast<std::int32_t>();
   }
   return F;

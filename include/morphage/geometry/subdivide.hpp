@@ -31,7 +31,7 @@ Triangles splitTriangles(const Triangles& tri, std::int64_t count, AddMidpoint&&
     mid.emplace(key, id);
     return id;
   };
-  requireIndicesInRange(tri, count, std::string("subdivideMidpoint: ") + what, "triangle", "points");
+  requireIndicesInRange(tri, count, std::string("subdivideMidpoint: ") + what, "triangle", "point", "points");
   Triangles out(4 * tri.rows(), 3);
   for (Eigen::Index f = 0; f < tri.rows(); ++f) {
     const auto a = tri(f, 0), b = tri(f, 1), c = tri(f, 2);

@@ -51,7 +51,7 @@ struct TriangleMesh {
       if (uvFaces.rows() != faces.rows())
         throw InvalidArgument(what + ": uvFaces has " + std::to_string(uvFaces.rows()) + " rows, expected " +
                               std::to_string(faces.rows()));
-      requireIndicesInRange(uvFaces, uvs.rows(), what, "uv face", "uvs");
+      requireIndicesInRange(uvFaces, uvs.rows(), what, "uv face", "uv", "uvs");
     } else if (uvs.rows() > 0 && uvs.rows() != vertices.rows()) {
       throw InvalidArgument(what + ": " + std::to_string(uvs.rows()) + " per-vertex UVs for " +
                             std::to_string(vertices.rows()) + " vertices");

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "morphage/core/atomic_file.hpp"
 #include "morphage/core/error.hpp"
 
 namespace morphage {
@@ -197,6 +198,7 @@ inline InrVolume parseInr(const std::string& bytes, const std::string& name = "<
 
 /// Reads an Inrimage file (see parseInr). Throws IOError when it cannot be read.
 inline InrVolume readInr(const std::string& path) {
+  requireRegularFile(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IOError(path, "cannot open for reading");
   std::ostringstream ss;

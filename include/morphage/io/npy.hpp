@@ -274,6 +274,7 @@ struct NpyFile {
 
 inline NpyFile openNpy(const std::string& path) {
   NpyFile f;
+  requireRegularFile(path);
   f.in.open(path, std::ios::binary);
   if (!f.in) throw IOError(path, "cannot open for reading");
   f.in.seekg(0, std::ios::end);

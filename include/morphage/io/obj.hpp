@@ -439,6 +439,7 @@ struct ObjParser {
 /// held in memory as a whole. Throws IOError.
 template <class Fn>
 inline void forEachChunk(const std::string& path, Fn&& fn, std::size_t chunk = std::size_t(1) << 22) {
+  requireRegularFile(path);
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw IOError(path, "cannot open for reading");
   struct Closer {
@@ -450,7 +451,10 @@ inline void forEachChunk(const std::string& path, Fn&& fn, std::size_t chunk = s
   bool eof = false;
   while (!eof || have > 0) {
     if (!eof) {
-      if (have == buf.size()) buf.resize(buf.size() * 2);  // a line longer than the buffer
+      if (have == buf.size()) {  // a line longer than the buffer
+        if (buf.size() >= (std::size_t(1) << 30)) throw ParseError(path, -1, -1, "a line longer than 1 GiB");
+        buf.resize(buf.size() * 2);
+      }
       const std::size_t got = std::fread(buf.data() + have, 1, buf.size() - have, f);
       if (got < buf.size() - have) {
         if (std::ferror(f)) throw IOError(path, "read failed");

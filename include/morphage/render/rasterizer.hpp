@@ -378,7 +378,7 @@ private:
       morphage::requireFinite(a.uvs, "MeshAppearance::uvs");
       if (a.uvFaces.rows() > 0) {
         rows(a.uvFaces.rows(), nf, "MeshAppearance::uvFaces");
-        requireIndicesInRange(a.uvFaces, a.uvs.rows(), "Rasterizer: MeshAppearance::uvFaces", "uv face", "uvs");
+        requireIndicesInRange(a.uvFaces, a.uvs.rows(), "Rasterizer: MeshAppearance::uvFaces", "uv face", "uv", "uvs");
       } else {
         rows(a.uvs.rows(), nv, "MeshAppearance::uvs (per vertex)");
       }
