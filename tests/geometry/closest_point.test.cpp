@@ -72,3 +72,28 @@ TEST_CASE("ClosestPointQuery is exact against brute force, mesh and cloud", "[ge
   CHECK(qg.vertexNormals()(0, 2) != 0);
   CHECK_THROWS_AS(ClosestPointQuery<double>(PointMatrix<double>(), TriangleMatrix()), InvalidArgument);
 }
+
+TEST_CASE("ClosestPointQuery: estimated cloud normals are turned to agree with a placed reference", "[geometry][closest]") {
+  // A bowl-shaped open patch whose rim lies above its centroid: "away from the centroid" at the
+  // outermost point (the rim) points up and out, so the propagated normals point up; a reference
+  // surface whose normals point down (as a template placed on the patch says) flips the part.
+  const int n = 30;
+  PointMatrix<double> V(n * n, 3), refN(n * n, 3);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double x = -1 + 2.0 * i / (n - 1), y = -1 + 2.0 * j / (n - 1);
+      V.row(j * n + i) << x, y, 0.4 * (x * x + y * y);
+      refN.row(j * n + i) = Eigen::RowVector3d(0.8 * x, 0.8 * y, -1.0).normalized();  // the bowl's downward normals
+    }
+  ClosestPointQuery<double> q(V, TriangleMatrix(0, 3));
+  const Eigen::Vector3d centre = V.row((n / 2) * n + n / 2).transpose();
+  const double before = q.closest(centre).normal.z();
+  CHECK(q.orientEstimatedNormals(V, refN) == (before > 0 ? 1 : 0));
+  CHECK(q.closest(centre).normal.z() < -0.99);
+  CHECK(q.orientEstimatedNormals(V, refN) == 0);  // already agrees
+  // Given normals are the scan's own: never flipped.
+  ClosestPointQuery<double> given(V, TriangleMatrix(0, 3), PointMatrix<double>(-refN));
+  CHECK(given.orientEstimatedNormals(V, refN) == 0);
+  CHECK(given.closest(centre).normal.z() > 0.99);
+  CHECK_THROWS_AS(q.orientEstimatedNormals(V, PointMatrix<double>(3, 3)), InvalidArgument);
+}

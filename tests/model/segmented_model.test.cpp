@@ -2,6 +2,7 @@
 // baseline; training faces are reproduced.
 #include <morphage/model/segmented_model.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <vector>
@@ -13,6 +14,29 @@ using modeltest::Random;
 using modeltest::RowMatrixd;
 
 namespace {
+/// Random smooth z-bump faces (correlation ~6 edges) with in-plane jitter on an nx x ny grid.
+RowMatrixd segmentedBumpFaces(int nx, int ny, int m, std::uint64_t seed) {
+  Random rng(seed);
+  RowMatrixd X(m, 3 * nx * ny);
+  for (int s = 0; s < m; ++s) {
+    std::vector<std::array<double, 4>> bumps;
+    for (int b = 0; b < 12; ++b) bumps.push_back({rng.uniform(0, nx), rng.uniform(0, ny), rng.normal(), rng.normal() * 0.2});
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        double z = 0, dx = 0;
+        for (const auto& b : bumps) {
+          const double r2 = ((i - b[0]) * (i - b[0]) + (j - b[1]) * (j - b[1])) / 36.0;
+          z += b[2] * std::exp(-r2);
+          dx += b[3] * std::exp(-r2);
+        }
+        const int v = j * nx + i;
+        X(s, 3 * v) = i + dx;
+        X(s, 3 * v + 1) = j;
+        X(s, 3 * v + 2) = z + 0.05 * rng.normal();  // some fine detail too
+      }
+  }
+  return X;
+}
 /// A grid mesh of nx x ny vertices in the plane with triangles.
 void gridMesh(int nx, int ny, Eigen::Matrix<int, Eigen::Dynamic, 3>& F) {
   F.resize(2 * (nx - 1) * (ny - 1), 3);
@@ -103,4 +127,105 @@ TEST_CASE("SegmentedModel: blended segments leave no seam", "[model][segmented]"
   // Rounding relative to the coordinates' size (up to ~24 here).
   CHECK((sm.instance(sm.coefficients(face)) - face).cwiseAbs().maxCoeff() < 1e-9 * face.cwiseAbs().maxCoeff());
   CHECK(sm.mean().isApprox(Eigen::VectorXd(X.colwise().mean().transpose()), 1e-10));
+}
+
+TEST_CASE("SegmentedModel: multiresolution blend leaves no step in any frequency band", "[model][segmented]") {
+  // Independent band split of the deviation field: plain Jacobi-style 1-ring averaging on the
+  // grid graph at 2, 8, 32 and 128 steps; band b = blur_b - blur_{b+1}. For each band, the mean
+  // jump over edges joining two segments must not exceed the mean jump over edges inside one
+  // segment by more than 30%, for every blend configuration (bands up to half its widest mask); the unblended combination fails
+  // this in the finest band (shows the measure sees seams).
+  const int nx = 32, ny = 32, nv = nx * ny;
+  Eigen::Matrix<int, Eigen::Dynamic, 3> F;
+  gridMesh(nx, ny, F);
+  const RowMatrixd X = segmentedBumpFaces(nx, ny, 80, 21);
+  std::vector<int> labels(static_cast<std::size_t>(nv));
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) labels[std::size_t(j * nx + i)] = (i < nx / 2 ? 0 : 1) + (j < ny / 2 ? 0 : 2);
+  std::vector<std::vector<int>> ring(static_cast<std::size_t>(nv));
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      ring[std::size_t(F(f, k))].push_back(F(f, (k + 1) % 3));
+      ring[std::size_t(F(f, (k + 1) % 3))].push_back(F(f, k));
+    }
+  for (auto& r : ring) {
+    std::sort(r.begin(), r.end());
+    r.erase(std::unique(r.begin(), r.end()), r.end());
+  }
+  auto blurSteps = [&](const Eigen::VectorXd& d, int steps) {
+    Eigen::VectorXd a = d, b(d.size());
+    for (int t = 0; t < steps; ++t) {
+      for (int v = 0; v < nv; ++v) {
+        Eigen::Vector3d acc = a.segment<3>(3 * v);
+        for (int u : ring[std::size_t(v)]) acc += a.segment<3>(3 * u);
+        b.segment<3>(3 * v) = acc / double(1 + ring[std::size_t(v)].size());
+      }
+      a.swap(b);
+    }
+    return a;
+  };
+  const std::vector<int> scales{0, 2, 8, 32, 128};
+  // ratio[b] = mean border jump / mean inside jump of band b, over 10 random coefficient draws
+  auto bandRatios = [&](const morphage::SegmentedModel<double>& sm, bool blend) {
+    std::vector<double> border(scales.size() - 1, 0.0), inside(scales.size() - 1, 0.0);
+    Random r(5);
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(sm.numComponents());
+    const Eigen::VectorXd v0 = blend ? sm.instance(zero) : sm.hardInstance(zero);
+    for (int t = 0; t < 10; ++t) {
+      Eigen::VectorXd a(sm.numComponents());
+      for (Eigen::Index i = 0; i < a.size(); ++i) a(i) = r.normal();
+      const Eigen::VectorXd d = (blend ? sm.instance(a) : sm.hardInstance(a)) - v0;
+      std::vector<Eigen::VectorXd> g;
+      for (int sc : scales) g.push_back(blurSteps(d, sc));
+      for (std::size_t b = 0; b + 1 < scales.size(); ++b) {
+        const Eigen::VectorXd band = g[b] - g[b + 1];
+        for (Eigen::Index f = 0; f < F.rows(); ++f)
+          for (int k = 0; k < 3; ++k) {
+            const int u = F(f, k), w = F(f, (k + 1) % 3);
+            const double jmp = (band.segment<3>(3 * u) - band.segment<3>(3 * w)).norm();
+            (labels[std::size_t(u)] != labels[std::size_t(w)] ? border[b] : inside[b]) += jmp;
+          }
+      }
+    }
+    long nb = 0, ni = 0;
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) (labels[std::size_t(F(f, k))] != labels[std::size_t(F(f, (k + 1) % 3))] ? nb : ni) += 1;
+    std::vector<double> ratio;
+    for (std::size_t b = 0; b < border.size(); ++b) ratio.push_back((border[b] / double(nb)) / (inside[b] / double(ni)));
+    return ratio;
+  };
+  for (int levels : {1, 2, 3, 4})
+    for (int iterations : {8, 32, 100}) {
+      morphage::SegmentedModelOptions opt;
+      opt.blendLevels = levels;
+      opt.blendIterations = iterations;
+      const auto sm = morphage::SegmentedModel<double>::build(X, F, labels, opt);
+      REQUIRE(sm.numBands() == levels);
+      for (int k = 0; k < levels; ++k)
+        REQUIRE((sm.bandWeights(k).rowwise().sum().array() - 1.0).abs().maxCoeff() < 1e-12);
+      const auto ratio = bandRatios(sm, true);
+      for (std::size_t b = 0; b < ratio.size(); ++b) {
+        CAPTURE(levels, iterations, b, ratio[b]);
+        // Bands finer than half the widest mask's scale are joined without a step (content
+        // coarser than the widest transition cannot be joined without a kink: choose
+        // blendIterations at least the population's correlation length, see the header).
+        if (2 * scales[b + 1] <= iterations) CHECK(ratio[b] <= 1.3);
+      }
+      // A training face is reproduced exactly by every configuration.
+      const Eigen::VectorXd face = X.row(7).transpose();
+      CHECK((sm.instance(sm.coefficients(face)) - face).cwiseAbs().maxCoeff() < 1e-9 * face.cwiseAbs().maxCoeff());
+    }
+  const auto sm = morphage::SegmentedModel<double>::build(X, F, labels, {});
+  const auto hard = bandRatios(sm, false);
+  CAPTURE(hard[0]);
+  CHECK(hard[0] > 2.0);
+  // Band masks widen from fine to coarse: the finest band's transition is the narrowest.
+  const auto& fine = sm.bandWeights(0);
+  const auto& coarse = sm.bandWeights(sm.numBands() - 1);
+  int fineMixed = 0, coarseMixed = 0;
+  for (int v = 0; v < nv; ++v) {
+    fineMixed += fine.row(v).maxCoeff() < 0.99 ? 1 : 0;
+    coarseMixed += coarse.row(v).maxCoeff() < 0.99 ? 1 : 0;
+  }
+  CHECK(fineMixed < coarseMixed);
 }

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -206,4 +207,114 @@ TEST_CASE("NonRigidICP: a template in other units than its target converges the 
   CHECK(iterations[2] == iterations[0]);
   const double diag = regtest::bboxDiagonal(target.vertices);
   for (std::size_t k = 1; k < results.size(); ++k) CHECK((results[k] - results[0]).rowwise().norm().maxCoeff() < 1e-4 * diag);
+}
+
+namespace {
+/// An open height-field patch (n x n grid over [-1, 1]^2) with a central bump and a ripple: a
+/// scan-like surface with few features, whose corners lie below its centroid (so normals
+/// oriented "away from the centroid" point down on the whole patch).
+Mesh nicpHeightPatch(int n) {
+  Mesh m;
+  m.vertices.resize(n * n, 3);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double x = -1 + 2.0 * i / (n - 1), y = -1 + 2.0 * j / (n - 1);
+      m.vertices.row(j * n + i) << x, y, 0.3 * std::exp(-(x * x + y * y) / 0.3) + 0.05 * std::sin(3 * x) * std::cos(2 * y);
+    }
+  m.faces.resize(2 * (n - 1) * (n - 1), 3);
+  int f = 0;
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      const int a = j * n + i, b = a + 1, c = a + n, d = c + 1;
+      m.faces.row(f++) << a, b, d;
+      m.faces.row(f++) << a, d, c;
+    }
+  return m;
+}
+struct NicpPatchCase {
+  Mesh templ, truth;
+  TriangleMesh<double> cloud;  // dense warped samples of the patch (no faces)
+  std::vector<PointLandmark> landmarks;
+};
+NicpPatchCase nicpPatchCase(int n, bool withNormals) {
+  NicpPatchCase c;
+  c.templ = nicpHeightPatch(n);
+  regtest::Warp warp;
+  warp.c = c.templ.vertices.colwise().mean().transpose();
+  warp.size = regtest::bboxDiagonal(c.templ.vertices);
+  warp.amp = 0.05;
+  warp.R = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.2, -1, 0.4).normalized()).toRotationMatrix();
+  warp.t = Eigen::Vector3d(0.5, 0.2, -0.3);
+  c.truth = warp.apply(c.templ);
+  const Mesh dense = warp.apply(regtest::subdivideMidpoint(regtest::subdivideMidpoint(nicpHeightPatch(n))));
+  c.cloud.vertices = dense.vertices;
+  if (withNormals) c.cloud.normals = vertexNormals(dense.vertices, dense.faces, NormalWeighting::Area);
+  Random rng{std::uint64_t(n)};
+  std::vector<int> ids;
+  while (ids.size() < 10) {
+    const int v = int(rng.uniformInt(std::uint64_t(n * n)));
+    if (std::find(ids.begin(), ids.end(), v) == ids.end()) ids.push_back(v);
+  }
+  for (int v : ids) c.landmarks.push_back({v, c.truth.vertices.row(v).transpose(), 1.0});
+  return c;
+}
+}  // namespace
+
+TEST_CASE("NonRigidICP: open height-field patch onto a dense cloud, with and without its normals", "[registration][nicp][patch]") {
+  for (bool withNormals : {true, false}) {
+    const NicpPatchCase c = nicpPatchCase(41, withNormals);
+    NonRigidICP<Mesh> nicp(c.templ);
+    nicp.setLandmarks(c.landmarks);
+    const auto r = nicp.compute(c.cloud);
+    const double diag = regtest::bboxDiagonal(c.truth.vertices);
+    const double meanErr = (r.vertices - c.truth.vertices).rowwise().norm().mean();
+    CAPTURE(withNormals, 100 * meanErr / diag, r.report.iterations, r.report.flippedNormalParts);
+    CHECK(meanErr < 0.005 * diag);
+    CHECK(regtest::flippedTriangles(r.vertices, c.truth.vertices, c.templ.faces) == 0);
+    CHECK(r.report.converged);
+    for (const auto& l : r.report.levels) CHECK(l.matchedFraction > 0.9);
+    // The estimate orients the patch away from its centroid, i.e. downwards; the placed
+    // template turns it. Given normals are used as they are.
+    CHECK(r.report.flippedNormalParts == (withNormals ? 0 : 1));
+  }
+}
+
+TEST_CASE("NonRigidICP: the same schedule means the same smoothness at any template resolution", "[registration][nicp][patch]") {
+  // One shape at two resolutions (21^2 and 81^2 vertices): the correspondence errors agree.
+  std::vector<double> errors;
+  for (int n : {21, 81}) {
+    const NicpPatchCase c = nicpPatchCase(n, true);
+    NonRigidICP<Mesh> nicp(c.templ);
+    nicp.setLandmarks(c.landmarks);
+    const auto r = nicp.compute(c.cloud);
+    const double diag = regtest::bboxDiagonal(c.truth.vertices);
+    errors.push_back((r.vertices - c.truth.vertices).rowwise().norm().mean() / diag);
+    CHECK(regtest::flippedTriangles(r.vertices, c.truth.vertices, c.templ.faces) == 0);
+  }
+  CAPTURE(errors[0], errors[1]);
+  CHECK(errors[0] < 0.005);
+  CHECK(errors[1] < 0.005);
+  CHECK(errors[1] < 2.0 * errors[0]);
+}
+
+TEST_CASE("NonRigidICP: Anderson acceleration takes fewer iterations to the same registration", "[registration][nicp]") {
+  const NicpPatchCase c = nicpPatchCase(41, true);
+  std::vector<int> iterations;
+  std::vector<PointMatrix<double>> results;
+  for (int depth : {0, 5}) {
+    NonRigidICPOptions opt;
+    opt.andersonDepth = depth;
+    NonRigidICP<Mesh> nicp(c.templ, opt);
+    nicp.setLandmarks(c.landmarks);
+    const auto r = nicp.compute(c.cloud);
+    iterations.push_back(r.report.iterations);
+    results.push_back(r.vertices);
+    CHECK(r.report.converged);
+  }
+  const double diag = regtest::bboxDiagonal(c.truth.vertices);
+  const double e0 = (results[0] - c.truth.vertices).rowwise().norm().mean() / diag;
+  const double e1 = (results[1] - c.truth.vertices).rowwise().norm().mean() / diag;
+  CAPTURE(iterations[0], iterations[1], e0, e1);
+  CHECK(iterations[1] < iterations[0]);
+  CHECK(e1 < 1.1 * e0 + 2e-4);
 }

@@ -82,6 +82,40 @@ public:
     else buildCloud(cloudNormalNeighbours);
   }
   ClosestPointQuery(const ClosestPointQuery&) = delete;
+
+  /// For a point cloud whose normals were estimated (none given): flips every connected part of
+  /// the neighbour graph whose normals mostly disagree with those of a reference surface roughly
+  /// aligned with the cloud (e.g. a registration template placed by its landmarks), judged at
+  /// each point by the nearest reference point. The estimate orients each part outwards from the
+  /// centroid, which is a guess: right for closed scans, wrong for many open patches. Returns the
+  /// number of parts flipped; 0 (and nothing changed) for meshes and for given normals.
+  int orientEstimatedNormals(const PointMatrix<S>& refPoints, const PointMatrix<S>& refNormals) {
+    if (F_.rows() > 0 || given_.rows() > 0 || component_.empty()) return 0;
+    require(refPoints.rows() > 0 && refNormals.rows() == refPoints.rows(),
+            "ClosestPointQuery::orientEstimatedNormals: need as many reference normals as points (got " +
+                std::to_string(refNormals.rows()) + " and " + std::to_string(refPoints.rows()) + ")");
+    morphage::requireFinite(refPoints, "orientEstimatedNormals reference points");
+    detail::RowCloud<S> ref;
+    ref.rows = &refPoints;
+    Tree refTree(3, ref, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    refTree.buildIndex();
+    const std::int32_t parts = *std::max_element(component_.begin(), component_.end()) + 1;
+    std::vector<double> vote(static_cast<std::size_t>(parts), 0.0);
+    std::vector<double> agreement(static_cast<std::size_t>(V_.rows()), 0.0);
+    parallel_for<Eigen::Index>(0, V_.rows(), [&](Eigen::Index i) {
+      std::uint32_t j = 0;
+      S d2 = 0;
+      const Vec3 p = V_.row(i).transpose();
+      if (refTree.knnSearch(p.data(), 1, &j, &d2) == 1) agreement[std::size_t(i)] = double(N_.row(i).dot(refNormals.row(Eigen::Index(j))));
+    }, Eigen::Index(1024));
+    for (Eigen::Index i = 0; i < V_.rows(); ++i) vote[std::size_t(component_[std::size_t(i)])] += agreement[std::size_t(i)];
+    int flipped = 0;
+    for (std::int32_t c = 0; c < parts; ++c) flipped += vote[std::size_t(c)] < 0 ? 1 : 0;
+    if (flipped > 0)
+      for (Eigen::Index i = 0; i < V_.rows(); ++i)
+        if (vote[std::size_t(component_[std::size_t(i)])] < 0) N_.row(i) *= S(-1);
+    return flipped;
+  }
   ClosestPointQuery& operator=(const ClosestPointQuery&) = delete;
 
   /// True when the target is a point cloud.
@@ -248,6 +282,7 @@ private:
     N_ = given_.rows() ? given_ : std::move(est.normals);
     boundaryVertex_ = std::move(est.boundary);
     spacing_ = std::move(est.spacing);
+    if (given_.rows() == 0) component_ = std::move(est.component);
     cloud_.rows = &V_;
     tree_ = std::make_unique<Tree>(3, cloud_, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree_->buildIndex();
@@ -256,6 +291,7 @@ private:
   PointMatrix<S> V_;
   TriangleMatrix F_;
   PointMatrix<S> given_;  // normals that came with a point cloud (unit), or empty
+  std::vector<std::int32_t> component_;  // estimated cloud normals: neighbour-graph part of each point
   PointMatrix<S> N_, FN_, centroids_;
   S maxRadius_ = 0;
   std::vector<std::uint8_t> boundaryEdgeMask_, boundaryVertex_;

@@ -50,6 +50,10 @@ struct PointCloudNormals {
   PointMatrix<S> normals;              ///< #V by 3 unit normals (zero rows when k < 3 points exist)
   std::vector<std::uint8_t> boundary;  ///< #V flags: 1 on the cloud's boundary
   std::vector<S> spacing;              ///< #V: half the mean distance to the neighbours
+  /// #V: the connected part of the neighbour graph each point belongs to (0, 1, ...). Each part
+  /// is oriented consistently; its global sign is a guess that a caller with better knowledge
+  /// (a roughly aligned reference surface, the sensor position) may flip part by part.
+  std::vector<std::int32_t> component;
 };
 
 /// Estimates oriented normals of the cloud V (#V by 3). Orientation: every connected part of the
@@ -68,6 +72,7 @@ PointCloudNormals<S> estimatePointCloudNormals(const PointMatrix<S>& V, const Po
   out.normals.setZero(n, 3);
   out.boundary.assign(std::size_t(n), 0);
   out.spacing.assign(std::size_t(n), S(0));
+  out.component.assign(std::size_t(n), 0);
   const std::size_t k = std::min<std::size_t>(std::size_t(options.neighbours), std::size_t(n));
   if (k < 3) return out;
 
@@ -127,8 +132,10 @@ PointCloudNormals<S> estimatePointCloudNormals(const PointMatrix<S>& V, const Po
   using Item = std::pair<S, std::pair<std::int32_t, std::int32_t>>;  // (cost, (node, parent))
   std::vector<Item> heap;
   const auto cmp = [](const Item& a, const Item& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); };
+  std::int32_t part = -1;
   for (std::int32_t seed : order) {
     if (done[std::size_t(seed)]) continue;
+    ++part;
     const Vec3 outwards = V.row(seed).transpose() - centroid;
     if (N.row(seed).dot(outwards.transpose()) < S(0)) N.row(seed) *= S(-1);
     heap.clear();
@@ -140,6 +147,7 @@ PointCloudNormals<S> estimatePointCloudNormals(const PointMatrix<S>& V, const Po
       const std::int32_t i = it.second.first, parent = it.second.second;
       if (done[std::size_t(i)]) continue;
       done[std::size_t(i)] = 1;
+      out.component[std::size_t(i)] = part;
       if (i != parent && N.row(i).dot(N.row(parent)) < S(0)) N.row(i) *= S(-1);
       for (std::size_t j = 0; j < count[std::size_t(i)]; ++j) {
         const std::int32_t q = std::int32_t(knn[std::size_t(i) * k + j]);

@@ -3,12 +3,16 @@
 /// thesis section 3.2, after Blanz and Vetter), blended across segment borders so that a face
 /// combined from independent segment coefficients shows no seams.
 ///
-/// Blending: each segment's hard indicator is diffused over the mesh graph (repeated averaging
-/// over the 1-ring, `blendIterations` times), which gives smooth weights w_s(v) that sum to one at
-/// every vertex. Segment s's PCA is trained on all vertices where w_s > supportThreshold (its
-/// region plus a margin), and an instance is v(x) = sum_s w_s(x) r_s(x), r_s the segment's
-/// reconstruction. The transition is about sqrt(blendIterations) edges wide on each side of a
-/// border; it should be at least the scale over which the training shapes vary smoothly.
+/// Blending is multiresolution, as Blanz and Vetter blend their segments after Burt and Adelson's
+/// image splines: every segment's reconstruction is split into frequency bands on the mesh graph
+/// (a Laplacian stack: differences of repeated 1-ring averagings, 0 < c_1 < ... < c_K steps), and
+/// band k is blended with segment masks diffused for c_{k+1} steps, the coarse remainder with the
+/// widest masks. Fine detail is thus joined over a narrow transition and the low frequencies over
+/// a wide one, so no band keeps a step at a seam and fine detail is not washed out over a wide
+/// border. Segment s's PCA is trained on all vertices where its widest mask exceeds
+/// supportThreshold (its region plus a margin). Outside its support a segment's reconstruction is
+/// continued by the unblended face (each vertex from its own segment), so a face that every
+/// segment reproduces is reproduced exactly by the blend.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,7 +30,9 @@ namespace morphage {
 
 /// Options of SegmentedModel::build.
 struct SegmentedModelOptions {
-  int blendIterations = 30;         ///< diffusion steps of the segment weights (border ~ sqrt of this in edges)
+  int blendIterations = 32;         ///< diffusion steps of the widest (coarsest band's) masks: its border is ~ sqrt of this in edges
+  int blendLevels = 3;              ///< frequency bands; band k of K uses blendIterations / 4^(K-1-k) steps (at least 1), i.e. half the width of the next
+
   double supportThreshold = 1e-3;   ///< vertices with w_s above this belong to segment s's model
   PCABuildOptions pca;              ///< options for every segment's PCA
 };
@@ -86,25 +92,43 @@ public:
       std::sort(n.begin(), n.end());
       n.erase(std::unique(n.begin(), n.end()), n.end());
     }
-    // Diffused weights: W <- (W + sum of neighbours) / (1 + degree), a stochastic averaging, so
-    // the columns keep summing to one per vertex.
+    if (opt.blendLevels < 1) throw InvalidArgument("SegmentedModel::build: blendLevels must be >= 1, got " + std::to_string(opt.blendLevels));
+    sm.adjacency_ = std::move(nbr);
+    // Diffusion steps per band, finest first: each band's mask twice as wide as the previous.
+    sm.steps_.assign(std::size_t(opt.blendLevels), 0);
+    for (int k = 0; k < opt.blendLevels; ++k) {
+      double st = double(opt.blendIterations);
+      for (int j = k + 1; j < opt.blendLevels; ++j) st /= 4.0;
+      sm.steps_[std::size_t(k)] = opt.blendIterations == 0 ? 0 : std::max(1, int(std::lround(st)));
+    }
+    // Masks: the hard indicators averaged over the 1-ring (W <- (W + sum of neighbours) / (1 +
+    // degree), which keeps the rows summing to one) for each band's number of steps.
     Eigen::MatrixXd W = Eigen::MatrixXd::Zero(nv, S);
     for (Index v = 0; v < nv; ++v) W(v, labels[std::size_t(v)]) = 1.0;
-    for (int it = 0; it < opt.blendIterations; ++it) {
-      Eigen::MatrixXd N = W;
-      for (Index v = 0; v < nv; ++v) {
-        for (Index u : nbr[std::size_t(v)]) N.row(v) += W.row(u);
-        N.row(v) /= double(1 + nbr[std::size_t(v)].size());
-      }
-      W.swap(N);
+    std::vector<Eigen::MatrixXd> masks;
+    int done = 0;
+    for (int k = 0; k < opt.blendLevels; ++k) {
+      sm.diffuse(W, sm.steps_[std::size_t(k)] - done, static_cast<Eigen::MatrixXd*>(nullptr));
+      done = sm.steps_[std::size_t(k)];
+      masks.push_back(W);
     }
-    // Threshold the supports and renormalise.
-    for (Index v = 0; v < nv; ++v) {
+    // Supports from the widest masks; every band's mask is cut to them and renormalised.
+    const Eigen::MatrixXd& widest = masks.back();
+    std::vector<std::uint8_t> inSupport(std::size_t(nv) * std::size_t(S), 0);
+    for (Index v = 0; v < nv; ++v)
       for (int s = 0; s < S; ++s)
-        if (W(v, s) <= opt.supportThreshold && s != labels[std::size_t(v)]) W(v, s) = 0;
-      W.row(v) /= W.row(v).sum();
-    }
-    sm.weights_ = W.cast<Scalar>();
+        inSupport[std::size_t(v) * std::size_t(S) + std::size_t(s)] =
+            widest(v, s) > opt.supportThreshold || s == labels[std::size_t(v)] ? 1 : 0;
+    for (auto& M : masks)
+      for (Index v = 0; v < nv; ++v) {
+        for (int s = 0; s < S; ++s)
+          if (!inSupport[std::size_t(v) * std::size_t(S) + std::size_t(s)]) M(v, s) = 0;
+        M.row(v) /= M.row(v).sum();
+      }
+    sm.bandWeights_.clear();
+    for (const auto& M : masks) sm.bandWeights_.push_back(M.cast<Scalar>());
+    sm.weights_ = sm.bandWeights_.back();
+    W = masks.back();
     sm.support_.resize(std::size_t(S));
     sm.models_.resize(std::size_t(S));
     for (int s = 0; s < S; ++s) {
@@ -130,8 +154,14 @@ public:
   /// Segment s's model over its support vertices (supportVertices(s), 3 coordinates each).
   const PCAModel<Scalar>& segment(int s) const { return models_.at(std::size_t(s)); }
   const std::vector<Index>& supportVertices(int s) const { return support_.at(std::size_t(s)); }
-  /// #V x S blend weights (rows sum to one).
+  /// #V x S blend weights of the coarsest band (rows sum to one); they define the supports.
   const Weights& weights() const noexcept { return weights_; }
+  /// Number of frequency bands of the blend.
+  int numBands() const noexcept { return int(bandWeights_.size()); }
+  /// #V x S blend weights of band k (0 = finest detail; the last one also blends the remainder).
+  const Weights& bandWeights(int k) const { return bandWeights_.at(std::size_t(k)); }
+  /// 1-ring averaging steps that separate band k from band k + 1.
+  int bandSteps(int k) const { return steps_.at(std::size_t(k)); }
   const std::vector<int>& labels() const noexcept { return labels_; }
   /// Offset of segment s's coefficients in the concatenated vector.
   Index offset(int s) const {
@@ -180,26 +210,68 @@ private:
                             " entries, expected " + std::to_string(3 * numVertices()));
   }
 
+  /// W <- (W + sum of neighbours) / (1 + degree), `steps` times, on the columns of W (#V rows).
+  template <class M>
+  void diffuse(M& W, int steps, M* scratch) const {
+    M local;
+    M& N = scratch ? *scratch : local;
+    for (int it = 0; it < steps; ++it) {
+      N = W;
+      for (Index v = 0; v < Index(adjacency_.size()); ++v) {
+        for (Index u : adjacency_[std::size_t(v)]) N.row(v) += W.row(u);
+        N.row(v) /= typename M::Scalar(1 + adjacency_[std::size_t(v)].size());
+      }
+      W.swap(N);
+    }
+  }
+
   template <class D>
   Vector combine(const Eigen::MatrixBase<D>& alpha, bool blend) const {
     if (alpha.size() != numComponents())
       throw InvalidArgument("SegmentedModel::instance: " + std::to_string(alpha.size()) + " coefficients, expected " +
                             std::to_string(numComponents()));
-    Vector out = Vector::Zero(3 * numVertices());
+    const Index nv = numVertices();
+    std::vector<Vector> recon(models_.size());
     for (int s = 0; s < numSegments(); ++s) {
       const auto& m = models_[std::size_t(s)];
-      const Vector r = m.instance(alpha.segment(offset(s), m.numComponents()));
-      const auto& sup = support_[std::size_t(s)];
-      for (std::size_t j = 0; j < sup.size(); ++j) {
-        const Index v = sup[j];
-        const Scalar w = blend ? weights_(v, s) : Scalar(labels_[std::size_t(v)] == s ? 1 : 0);
-        out.segment(v * 3, 3) += w * r.segment(Index(j) * 3, 3);
-      }
+      recon[std::size_t(s)] = m.instance(alpha.segment(offset(s), m.numComponents()));
     }
-    return out;
+    // The unblended face: every vertex from its own segment's reconstruction.
+    using Field = Eigen::Matrix<Scalar, Eigen::Dynamic, 3, Eigen::RowMajor>;
+    Field hard(nv, 3);
+    for (int s = 0; s < numSegments(); ++s) {
+      const auto& sup = support_[std::size_t(s)];
+      for (std::size_t j = 0; j < sup.size(); ++j)
+        if (labels_[std::size_t(sup[j])] == s) hard.row(sup[j]) = recon[std::size_t(s)].segment(Index(j) * 3, 3).transpose();
+    }
+    if (!blend) return Eigen::Map<const Vector>(hard.data(), 3 * nv);
+    // Per segment: its reconstruction continued by the unblended face, split into bands by
+    // repeated averaging; band k weighted by the band's masks, the remainder by the widest.
+    Field out = Field::Zero(nv, 3), scratch;
+    const int K = numBands();
+    for (int s = 0; s < numSegments(); ++s) {
+      Field f = hard;
+      const auto& sup = support_[std::size_t(s)];
+      for (std::size_t j = 0; j < sup.size(); ++j) f.row(sup[j]) = recon[std::size_t(s)].segment(Index(j) * 3, 3).transpose();
+      int done = 0;
+      for (int k = 0; k < K; ++k) {
+        Field g = f;
+        diffuse(g, steps_[std::size_t(k)] - done, &scratch);
+        done = steps_[std::size_t(k)];
+        const auto& M = bandWeights_[std::size_t(k)];
+        for (Index v : sup) out.row(v) += M(v, s) * (f.row(v) - g.row(v));  // band k = f - blur(f)
+        f.swap(g);
+      }
+      const auto& M = bandWeights_[std::size_t(K - 1)];
+      for (Index v : sup) out.row(v) += M(v, s) * f.row(v);  // the coarse remainder
+    }
+    return Eigen::Map<const Vector>(out.data(), 3 * nv);
   }
 
   std::vector<int> labels_;
+  std::vector<std::vector<Index>> adjacency_;
+  std::vector<int> steps_;
+  std::vector<Weights> bandWeights_;
   Weights weights_;
   std::vector<std::vector<Index>> support_;
   std::vector<PCAModel<Scalar>> models_;

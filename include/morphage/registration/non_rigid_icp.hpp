@@ -27,6 +27,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <limits>
 #include <memory>
 #include <string>
@@ -76,7 +77,18 @@ struct NonRigidICPOptions {
   std::vector<double> stiffness{50, 20, 5, 2, 0.8, 0.5, 0.35, 0.2};  ///< alpha per level, decreasing
   double gamma = 1.0;                 ///< weight of the translation part in the stiffness (G)
   double landmarkWeight = 10.0;       ///< beta at the first level; fades linearly to 0 at the last
-  int maxIterationsPerLevel = 6;      ///< inner iterations per stiffness level at most
+  int maxIterationsPerLevel = 30;     ///< safety net: inner iterations per level at most (a level that hits it is reported as not converged)
+  int andersonDepth = 5;              ///< Anderson acceleration of the inner iterations: previous steps mixed (0 = plain ICP steps)
+  /// The stiffness and landmark weights are meant for a template of this many vertices and are
+  /// scaled by sqrt(#V / referenceVertices): the data term sums over all vertices while the edge
+  /// term of a smooth deformation does not grow with the resolution, so the same schedule gives
+  /// the same smoothness (and the same result) for a coarse and a fine template of one shape.
+  double referenceVertices = 2000;
+  /// Folding guard: after a step, triangles whose normal turned by 90 degrees or more from the
+  /// template as first placed (a fold: a smooth deformation does not do that) have their vertices
+  /// and 1-ring stiffened 4x and the step is solved again, up to this many times per iteration
+  /// (0 = off). The stiffening stays for the rest of the registration and is reported.
+  int flipRepairs = 8;
   double medianChangeTolerance = 2e-4;///< stop a level when the median vertex change < this (x the diagonal of the template as aligned onto the target)
   double normalAngleDegrees = 60.0;   ///< compatible: angle between template and target normal below this
   bool rejectBoundary = true;         ///< compatible: not on a boundary edge/vertex of the target mesh
@@ -99,6 +111,10 @@ struct NonRigidICPLevelReport {
   double stiffness = 0;        ///< alpha
   double landmarkWeight = 0;   ///< beta used at this level
   int iterations = 0;          ///< inner iterations run
+  int factorizations = 0;      ///< numeric factorisations (later iterations reuse the level's factor when they can)
+  int accelerationRejected = 0;///< Anderson steps that raised the energy and were replaced by the plain step
+  int flipRepairs = 0;         ///< steps solved again with locally stiffened folds
+  int flippedTriangles = 0;    ///< triangles folded (normal turned >= 90 degrees from the placed template) after the level
   double medianChange = 0;     ///< median vertex change of the last iteration (template units)
   double meanDistance = 0;     ///< mean distance of the matched vertices to their matches (template units)
   double matchedFraction = 0;  ///< fraction of vertices with a compatible match
@@ -113,6 +129,9 @@ struct NonRigidICPReport {
   double meanDistance = 0;      ///< of the final level
   bool converged = false;       ///< every level converged
   double analyzeSeconds = 0;    ///< one-time pattern analysis
+  int flippedTriangles = 0;     ///< folded triangles of the result (normal turned >= 90 degrees from the placed template)
+  int stiffenedVertices = 0;    ///< vertices whose stiffness the folding guard raised
+  int flippedNormalParts = 0;   ///< point-cloud target: parts of its estimated normals turned to agree with the placed template
   double seconds = 0;           ///< total wall time
 };
 
@@ -122,6 +141,56 @@ struct NonRigidICPResult {
   PointMatrix<S> vertices;
   NonRigidICPReport report;
 };
+
+namespace detail {
+/// Anderson acceleration (type II) of a fixed-point iteration X -> G(X) on matrices: the next
+/// iterate is G minus the combination of the last `depth` changes of G that best cancels the
+/// current residual G - X (least squares by column-pivoted QR).
+class AndersonHistory {
+public:
+  explicit AndersonHistory(int depth) : depth_(depth) {}
+  void clear() {
+    dG_.clear();
+    dF_.clear();
+    have_ = false;
+  }
+  /// X: the current iterate, G: its image under the map. Returns the next iterate and says
+  /// whether it is extrapolated (otherwise it is G itself).
+  Eigen::MatrixXd next(const Eigen::MatrixXd& X, const Eigen::MatrixXd& G, bool& accelerated) {
+    accelerated = false;
+    if (depth_ <= 0) return G;
+    const Eigen::MatrixXd F = G - X;
+    if (have_) {
+      dG_.push_back(G - prevG_);
+      dF_.push_back(F - prevF_);
+      if (int(dG_.size()) > depth_) {
+        dG_.pop_front();
+        dF_.pop_front();
+      }
+    }
+    prevG_ = G;
+    prevF_ = F;
+    have_ = true;
+    const Eigen::Index m = Eigen::Index(dF_.size()), len = F.size();
+    if (m == 0) return G;
+    Eigen::MatrixXd D(len, m);
+    for (Eigen::Index j = 0; j < m; ++j) D.col(j) = Eigen::Map<const Eigen::VectorXd>(dF_[std::size_t(j)].data(), len);
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(D);
+    const Eigen::VectorXd theta = qr.solve(Eigen::Map<const Eigen::VectorXd>(F.data(), len));
+    if (!theta.allFinite()) return G;
+    Eigen::MatrixXd Xn = G;
+    for (Eigen::Index j = 0; j < m; ++j) Xn.noalias() -= theta(j) * dG_[std::size_t(j)];
+    accelerated = true;
+    return Xn;
+  }
+
+private:
+  int depth_;
+  std::deque<Eigen::MatrixXd> dG_, dF_;
+  Eigen::MatrixXd prevG_, prevF_;
+  bool have_ = false;
+};
+}  // namespace detail
 
 /// Non-rigid ICP of a template mesh (any adapted Mesh) onto target meshes or point clouds.
 /// Construct once per template (the pattern analysis is reused for every target).
@@ -239,7 +308,7 @@ public:
                               std::to_string((hi - lo).norm()) + "): nothing to register onto");
     }
     const PointMatrix<double> Tn = (targetV.rowwise() - center_.transpose()) / diagonal_;
-    const ClosestPointQuery<double> query(Tn, targetF, targetNormals);
+    ClosestPointQuery<double> query(Tn, targetF, targetNormals);
     const Eigen::Index n = V0_.rows();
     // Homogeneous template coordinates v^_i = [v_i; 1] in the normalised frame.
     Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor> Vh(n, 4);
@@ -264,10 +333,20 @@ public:
       X0.row(3) = T.translation.transpose();
     }
     for (Eigen::Index i = 0; i < n; ++i) X.middleRows<4>(4 * i) = X0;
+    // A cloud without normals: the estimated normals' sign per connected part is a guess, so it
+    // is taken from the template as placed by the landmarks (an open patch would otherwise be
+    // flipped whole and every correspondence rejected as incompatible).
+    int flippedParts = 0;
+    const PointMatrix<double> placed = positions(Vh, X);
+    if (targetF.rows() == 0 && targetNormals.rows() == 0)
+      flippedParts = query.orientEstimatedNormals(placed, vertexNormals(placed, F_, NormalWeighting::Area));
+    const PointMatrix<double> placedFaceNormals = faceNormals(placed, F_);
+    flipBoost_.assign(std::size_t(n), 1.0);
 
     NonRigidICPResult<Scalar> result;
     NonRigidICPReport& rep = result.report;
     rep.analyzeSeconds = analyzeSeconds_;
+    rep.flippedNormalParts = flippedParts;
     const std::size_t levels = options_.stiffness.size();
     const std::size_t totalSteps = levels * std::size_t(options_.maxIterationsPerLevel);
     std::size_t step = 0;
@@ -277,29 +356,35 @@ public:
     std::vector<ClosestPoint<double>> match(static_cast<std::size_t>(n));
     std::vector<double> w(static_cast<std::size_t>(n));
     rep.converged = true;
+    const double resolution = std::sqrt(double(n) / options_.referenceVertices);
     for (std::size_t level = 0; level < levels; ++level) {
       NonRigidICPLevelReport lr;
       lr.stiffness = options_.stiffness[level];
       lr.landmarkWeight = levels > 1 ? options_.landmarkWeight * (1.0 - double(level) / double(levels - 1)) : options_.landmarkWeight;
-      for (int it = 0; it < options_.maxIterationsPerLevel; ++it, ++step) {
-        reportProgress(progress, "stiffness " + formatNumber(lr.stiffness), step, totalSteps);
-        // 1. closest compatible points for the current surface
-        auto t0 = std::chrono::steady_clock::now();
-        const PointMatrix<double> N = vertexNormals(P, F_, NormalWeighting::Area);
+      const double alpha = lr.stiffness * resolution, beta = lr.landmarkWeight * resolution;
+      // Anderson acceleration of the fixed-point map X -> (one ICP step from X), safeguarded by
+      // the energy: an accelerated point whose energy exceeds the last accepted one is replaced
+      // by the plain step it was extrapolated from, and the history restarts. Point-to-point
+      // ICP creeps along the surface in many small steps; mixing the last few removes most.
+      detail::AndersonHistory anderson(options_.andersonDepth);
+      Eigen::MatrixXd plainStep;        // G(X_prev): the safe fallback of an accelerated X
+      bool accelerated = false;
+      double acceptedEnergy = std::numeric_limits<double>::infinity();
+      double sigma = 0;                 // robust scale, fixed per level so energies compare
+      auto matchAndWeigh = [&](const PointMatrix<double>& Pc, bool newSigma) {
+        const PointMatrix<double> N = vertexNormals(Pc, F_, NormalWeighting::Area);
         parallel_for<Eigen::Index>(0, n, [&](Eigen::Index i) {
           if (dataWeight(i) > 0)
-            match[std::size_t(i)] = query.closestCompatible(P.row(i).transpose(), N.row(i).transpose(), minCos,
+            match[std::size_t(i)] = query.closestCompatible(Pc.row(i).transpose(), N.row(i).transpose(), minCos,
                                                             options_.rejectBoundary, maxDist, options_.compatibleCandidates);
           else
             match[std::size_t(i)] = ClosestPoint<double>{};
         }, Eigen::Index(128));
-        // 2. robust weights from the distances
         std::vector<double> dist;
         dist.reserve(std::size_t(n));
         for (Eigen::Index i = 0; i < n; ++i)
           if (match[std::size_t(i)].valid()) dist.push_back(std::sqrt(match[std::size_t(i)].squaredDistance));
-        const double med = median(dist);
-        const double sigma = std::max(options_.robustScale * med, 1e-6);
+        if (newSigma) sigma = std::max(options_.robustScale * median(dist), 1e-6 * alignedScale);
         double sumDist = 0;
         for (Eigen::Index i = 0; i < n; ++i) {
           const ClosestPoint<double>& c = match[std::size_t(i)];
@@ -313,26 +398,64 @@ public:
         }
         lr.matchedFraction = double(dist.size()) / double(n);
         lr.meanDistance = dist.empty() ? 0.0 : sumDist / double(dist.size()) * diagonal_;
+      };
+      for (int it = 0; it < options_.maxIterationsPerLevel; ++it, ++step) {
+        reportProgress(progress, "stiffness " + formatNumber(lr.stiffness), step, totalSteps);
+        // 1. closest compatible points and robust weights for the current surface
+        auto t0 = std::chrono::steady_clock::now();
+        matchAndWeigh(P, it == 0);
+        double energy = this->energy(Vh, X, P, match, w, alpha, beta, sigma);
+        if (accelerated && !(energy <= acceptedEnergy)) {
+          X = plainStep;
+          P = positions(Vh, X);
+          matchAndWeigh(P, false);
+          energy = this->energy(Vh, X, P, match, w, alpha, beta, sigma);
+          anderson.clear();
+          ++lr.accelerationRejected;
+        }
+        acceptedEnergy = energy;
         lr.searchSeconds += seconds(t0);
-        // 3. the regularised step
+        // 2. the regularised step
         t0 = std::chrono::steady_clock::now();
-        assemble(Vh, X, match, w, lr.stiffness, lr.landmarkWeight, P);
+        assemble(Vh, X, match, w, alpha, beta, P);
         lr.assemblySeconds += seconds(t0);
-        const Eigen::MatrixXd Xnew = solveSystem(lr);
-        const PointMatrix<double> Pnew = positions(Vh, Xnew);
+        Eigen::MatrixXd G = solveSystem(lr, it > 0, X);
+        PointMatrix<double> PG = positions(Vh, G);
+        for (int repair = 0; repair < options_.flipRepairs; ++repair) {
+          const std::vector<Eigen::Index> folded = foldedFaces(PG, placedFaceNormals);
+          if (folded.empty()) break;
+          stiffenAround(folded);
+          ++lr.flipRepairs;
+          t0 = std::chrono::steady_clock::now();
+          assemble(Vh, X, match, w, alpha, beta, P);
+          lr.assemblySeconds += seconds(t0);
+          G = solveSystem(lr, false, X);
+          PG = positions(Vh, G);
+          anderson.clear();  // the energy changed with the stiffness
+          acceptedEnergy = std::numeric_limits<double>::infinity();
+        }
         std::vector<double> change(static_cast<std::size_t>(n));
-        for (Eigen::Index i = 0; i < n; ++i) change[std::size_t(i)] = (Pnew.row(i) - P.row(i)).norm();
+        for (Eigen::Index i = 0; i < n; ++i) change[std::size_t(i)] = (PG.row(i) - P.row(i)).norm();
         lr.medianChange = median(change) * diagonal_;
-        X = Xnew;
-        P = Pnew;
         lr.iterations = it + 1;
+        // 3. the thesis's stopping rule: the plain step moved the median vertex less than the tolerance
         if (median(change) < options_.medianChangeTolerance * alignedScale) {
+          X = G;
+          P = PG;
           lr.converged = lr.matchedFraction >= options_.minMatchedFraction;
           step += std::size_t(options_.maxIterationsPerLevel - it - 1);
           break;
         }
+        plainStep = G;
+        X = anderson.next(X, G, accelerated);
+        P = accelerated ? positions(Vh, X) : PG;
+        if (it + 1 == options_.maxIterationsPerLevel && accelerated) {  // the cap: keep the verified plain step
+          X = G;
+          P = PG;
+        }
       }
       if (lr.matchedFraction < options_.minMatchedFraction) lr.converged = false;
+      lr.flippedTriangles = int(foldedFaces(P, placedFaceNormals).size());
       rep.iterations += lr.iterations;
       rep.converged = rep.converged && lr.converged;
       rep.levels.push_back(lr);
@@ -347,6 +470,8 @@ public:
       for (double x : d) s += x;
       rep.meanDistance = s / double(n) * diagonal_;
     }
+    rep.flippedTriangles = rep.levels.empty() ? 0 : rep.levels.back().flippedTriangles;
+    rep.stiffenedVertices = int(std::count_if(flipBoost_.begin(), flipBoost_.end(), [](double b) { return b > 1.0; }));
     result.vertices = ((P * diagonal_).rowwise() + center_.transpose()).template cast<Scalar>();
     rep.seconds = seconds(tStart);
     return result;
@@ -436,7 +561,39 @@ private:
     return options_.vertexDataWeight.empty() ? 1.0 : options_.vertexDataWeight[std::size_t(i)];
   }
   double stiffnessFactor(Eigen::Index i) const {
-    return options_.vertexStiffness.empty() ? 1.0 : options_.vertexStiffness[std::size_t(i)];
+    const double boost = flipBoost_.empty() ? 1.0 : flipBoost_[std::size_t(i)];
+    return boost * (options_.vertexStiffness.empty() ? 1.0 : options_.vertexStiffness[std::size_t(i)]);
+  }
+
+  /// Faces whose normal at P points against (or across, dot <= 0) their normal in the placed template.
+  std::vector<Eigen::Index> foldedFaces(const PointMatrix<double>& P, const PointMatrix<double>& reference) const {
+    std::vector<Eigen::Index> out;
+    for (Eigen::Index f = 0; f < F_.rows(); ++f) {
+      const Eigen::Vector3d a = P.row(F_(f, 0)).transpose(), b = P.row(F_(f, 1)).transpose(), c = P.row(F_(f, 2)).transpose();
+      const Eigen::Vector3d r = reference.row(f).transpose();
+      if (r.squaredNorm() > 0 && (b - a).cross(c - a).dot(r) <= 0) out.push_back(f);
+    }
+    return out;
+  }
+
+  /// Raises the stiffness 4x at the vertices of the given faces and their 1-ring.
+  void stiffenAround(const std::vector<Eigen::Index>& faces) {
+    if (ring_.empty()) {
+      ring_.resize(std::size_t(V0_.rows()));
+      for (const auto& e : edges_) {
+        ring_[std::size_t(e.first)].push_back(e.second);
+        ring_[std::size_t(e.second)].push_back(e.first);
+      }
+    }
+    std::vector<char> mark(std::size_t(V0_.rows()), 0);
+    for (Eigen::Index f : faces)
+      for (int k = 0; k < 3; ++k) {
+        const int v = F_(f, k);
+        mark[std::size_t(v)] = 1;
+        for (int u : ring_[std::size_t(v)]) mark[std::size_t(u)] = 1;
+      }
+    for (std::size_t v = 0; v < mark.size(); ++v)
+      if (mark[v]) flipBoost_[v] *= 4.0;
   }
 
   static PointMatrix<double> positions(const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>& Vh, const Eigen::MatrixXd& X) {
@@ -463,6 +620,32 @@ private:
       }
     }
     return best;
+  }
+
+  /// The objective the step minimises, at transforms X with surface P: the robust (Cauchy) data
+  /// term sum w_i sigma^2 log(1 + d_i^2 / sigma^2) whose reweighted least squares the step is,
+  /// the stiffness over the edges, the point and line landmarks.
+  double energy(const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>& Vh, const Eigen::MatrixXd& X,
+                const PointMatrix<double>& P, const std::vector<ClosestPoint<double>>& match, const std::vector<double>& w,
+                double alpha, double beta, double sigma) const {
+    double e = 0;
+    for (Eigen::Index i = 0; i < Vh.rows(); ++i)
+      if (w[std::size_t(i)] > 0)
+        e += dataWeight(i) * sigma * sigma * std::log1p(match[std::size_t(i)].squaredDistance / (sigma * sigma));
+    const Eigen::Vector4d g2(1, 1, 1, options_.gamma * options_.gamma);
+    for (const auto& edge : edges_) {
+      const int i = edge.first, j = edge.second;
+      const double st = alpha * 0.5 * (stiffnessFactor(i) + stiffnessFactor(j));
+      const Eigen::Matrix<double, 4, 3> d = X.middleRows<4>(4 * i) - X.middleRows<4>(4 * j);
+      e += st * st * (g2.asDiagonal() * d.cwiseAbs2()).sum();
+    }
+    for (const auto& l : landmarks_) {
+      const Eigen::Index i = Eigen::Index(l.vertex);
+      e += beta * beta * l.weight * (P.row(i).transpose() - (l.target - center_) / diagonal_).squaredNorm();
+    }
+    for (const auto& l : lines_)
+      for (auto vi : l.vertices) e += l.weight * (P.row(Eigen::Index(vi)).transpose() - closestOnLine(l, P.row(Eigen::Index(vi)).transpose())).squaredNorm();
+    return e;
   }
 
   void assemble(const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>& Vh, const Eigen::MatrixXd& X,
@@ -514,15 +697,32 @@ private:
       }
   }
 
-  Eigen::MatrixXd solveSystem(NonRigidICPLevelReport& lr) {
+  // `reuse`: the matrix differs from the factorised one only by the data weights of one more
+  // iteration at the same stiffness, so the old float factor still preconditions CG well; warm
+  // started from the current transforms `Xcur`, a few steps reach the tolerance and the costly
+  // refactorisation is skipped. Falls through to a fresh factor when CG does not get there.
+  Eigen::MatrixXd solveSystem(NonRigidICPLevelReport& lr, bool reuse, const Eigen::MatrixXd& Xcur) {
     auto t0 = std::chrono::steady_clock::now();
     Eigen::MatrixXd X;
+    if (options_.factorizeInFloat && !useDouble_ && reuse && floatFactorValid_) {
+      auto floatSolve = [&](const Eigen::MatrixXd& R) -> Eigen::MatrixXd {
+        return cholF_.solve(R.cast<float>()).template cast<double>();
+      };
+      X = Xcur;
+      const PCGReport cg = preconditionedConjugateGradient([&](const Eigen::MatrixXd& P) { return A_.multiply(P); },
+                                                           floatSolve, rhs_, X, 2 * options_.refinementSteps, 1e-7);
+      lr.solveSeconds += seconds(t0);
+      if (cg.relativeResidual < 1e-6) return X;
+      t0 = std::chrono::steady_clock::now();
+    }
     if (options_.factorizeInFloat && !useDouble_) {
       Af_.diagonal.resize(A_.diagonal.size());
       Af_.offDiagonal.resize(A_.offDiagonal.size());
       for (std::size_t i = 0; i < A_.diagonal.size(); ++i) Af_.diagonal[i] = A_.diagonal[i].template cast<float>();
       for (std::size_t e = 0; e < A_.offDiagonal.size(); ++e) Af_.offDiagonal[e] = A_.offDiagonal[e].template cast<float>();
       const bool ok = cholF_.factorize(Af_);
+      floatFactorValid_ = ok;
+      ++lr.factorizations;
       lr.factorSeconds += seconds(t0);
       t0 = std::chrono::steady_clock::now();
       if (ok) {
@@ -547,6 +747,7 @@ private:
       cholD_.analyzePattern(int(V0_.rows()), edges_);
       doubleAnalyzed_ = true;
     }
+    ++lr.factorizations;
     if (!cholD_.factorize(A_)) throw NumericalError("NonRigidICP: the normal matrix is not positive definite (no data on a component?)");
     lr.factorSeconds += seconds(t0);
     t0 = std::chrono::steady_clock::now();
@@ -561,11 +762,13 @@ private:
   Eigen::Vector3d center_ = Eigen::Vector3d::Zero();
   double diagonal_ = 1;
   std::vector<std::pair<int, int>> edges_;
+  std::vector<std::vector<int>> ring_;  // 1-ring of each vertex (built on the first fold)
+  std::vector<double> flipBoost_;       // per-vertex stiffness raised by the folding guard
   std::vector<PointLandmark> landmarks_;
   std::vector<Line> lines_;
   BlockSparseCholesky<float, 4> cholF_;
   BlockSparseCholesky<double, 4> cholD_;
-  bool doubleAnalyzed_ = false, useDouble_ = false;
+  bool doubleAnalyzed_ = false, useDouble_ = false, floatFactorValid_ = false;
   double analyzeSeconds_ = 0;
   BlockSymmetricMatrix<double, 4> A_;
   BlockSymmetricMatrix<float, 4> Af_;
