@@ -1,0 +1,22 @@
+# Peers for bench_render, each optional: Mesa's llvmpipe through OSMesa (Debian libosmesa6-dev),
+# rendering the same Phong / one-light / textured image, and Embree (Debian libembree-dev)
+# answering the same shadow rays as morphage's BVH.
+find_package(PkgConfig QUIET)
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(MORPHAGE_OSMESA QUIET IMPORTED_TARGET osmesa)
+endif()
+if(TARGET PkgConfig::MORPHAGE_OSMESA)
+  target_link_libraries(bench_${name} PRIVATE PkgConfig::MORPHAGE_OSMESA)
+  target_compile_definitions(bench_${name} PRIVATE MORPHAGE_HAVE_OSMESA=1)
+else()
+  message(STATUS "bench_render: OSMesa not found, the llvmpipe baseline is left out")
+endif()
+find_package(embree 3 CONFIG QUIET)
+if(TARGET embree)
+  target_link_libraries(bench_${name} PRIVATE embree)
+  target_compile_definitions(bench_${name} PRIVATE MORPHAGE_HAVE_EMBREE=1)
+else()
+  message(STATUS "bench_render: Embree 3 not found, its shadow-ray baseline is left out")
+endif()
+# The face comes from tests/data/cyberware.
+target_compile_definitions(bench_${name} PRIVATE MORPHAGE_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
