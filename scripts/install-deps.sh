@@ -10,7 +10,7 @@ core=(
   catch2 libbenchmark-dev libcli11-dev nlohmann-json3-dev   # tests, benchmarks, the CLI
   libhdf5-dev libmatio-dev libopenblas-dev liblapacke-dev   # optional backends (statismo HDF5, BFM .mat, BLAS)
   libomp-14-dev clang libclang-rt-14-dev         # OpenMP for clang, libFuzzer and sanitizers
-  python3-numpy python3-scipy python3-h5py python3-pil python3-opencv  # independent references in tests
+  python3-numpy python3-scipy python3-h5py python3-pil python3-opencv python3-sklearn  # independent references in tests, benchmark peers
   libsvm-tools libtinyobjloader-dev              # peers: LIBSVM (svm-train/svm-predict), tinyobjloader
   inventor-clients                               # ivcat, converts the Cyberware heads (fetch-data.sh)
   doxygen

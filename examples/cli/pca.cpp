@@ -5,6 +5,9 @@
 //       writes D/mean.npy (n), D/basis.npy (n x k, orthonormal columns), D/stddev.npy (k) and
 //       D/model.json (noise variance, normalisation, sample count, total variance);
 //       --out model.h5 [--group shape] writes a statismo HDF5 file instead.
+//       --method randomized --components K [--power-iterations Q] [--oversampling P] [--seed S]
+//       computes the top K components by randomized PCA (model/randomized_pca.hpp) and writes
+//       the same files; --float computes in single precision (either method; files stay float64).
 //   morphage pca project --model D|model.h5 [--group G] --samples Y.npy --out C.npy
 //       coefficients (eq. 3.12) of each row of Y, one row per sample.
 //   morphage pca sample --model ... --count N --seed S --out Y.npy
@@ -14,17 +17,21 @@
 #include <morphage/core/atomic_file.hpp>
 #include <morphage/io/npy.hpp>
 #include <morphage/model/pca_model.hpp>
+#include <morphage/model/randomized_pca.hpp>
 #if MORPHAGE_HAVE_HDF5
 #include <morphage/model/io/statismo_hdf5.hpp>
 #endif
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <memory>
 #include <string>
+#include <type_traits>
 
 #include <morphage/io/mesh_io.hpp>
 #include <morphage/geometry/triangle_mesh.hpp>
@@ -109,8 +116,44 @@ struct BuildArgs {
   std::string samples, outDir, out, group = "";
   long components = 0;
   double variance = 0;
-  bool unbiased = false, quiet = false;
+  bool unbiased = false, quiet = false, useFloat = false;
+  std::string method = "exact";
+  int powerIterations = 2;
+  long oversampling = 10;
+  std::uint64_t seed = 0;
 };
+
+/// Reads the samples in scalar S and builds the model by the chosen method; the model is
+/// returned in double for the writers.
+template <class S>
+Model buildModelAs(const BuildArgs& b, const morphage::ProgressCallback& progress) {
+  // Samples as the columns of an n x m matrix: the file's own layout, read without a copy; the
+  // exact build then computes the basis into the same memory, the randomized one only reads it.
+  Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> X = morphage::readNpyTransposed<S>(b.samples);
+  const auto normalization = b.unbiased ? morphage::PCANormalization::Unbiased : morphage::PCANormalization::Biased;
+  morphage::PCAModel<S> model;
+  if (b.method == "randomized") {
+    morphage::RandomizedPCAOptions ro;
+    ro.components = b.components;
+    ro.oversampling = b.oversampling;
+    ro.powerIterations = b.powerIterations;
+    ro.seed = b.seed;
+    ro.normalization = normalization;
+    ro.progress = progress;
+    model = morphage::randomizedPCAFromColumns<S>(X, ro);
+  } else {
+    morphage::PCABuildOptions opt;
+    opt.maxComponents = b.components;
+    if (b.variance > 0) opt.varianceFraction = b.variance;
+    opt.normalization = normalization;
+    opt.progress = progress;
+    model = morphage::PCAModel<S>::buildFromColumnsInPlace(X, opt);
+  }
+  if constexpr (std::is_same<S, double>::value)
+    return model;
+  else
+    return model.template cast<double>();
+}
 struct ProjectArgs {
   std::string model, group, samples, out;
 };
@@ -139,6 +182,12 @@ void setupPca(CLI::App& app) {
   comps->excludes(var);
   build->add_flag("--unbiased", b->unbiased, "normalise the covariance by 1/(m-1) (statismo, BFM) instead of 1/m");
   build->add_flag("--quiet", b->quiet, "no progress bar");
+  build->add_option("--method", b->method, "exact (default) or randomized (top --components only)")
+      ->check(CLI::IsMember({"exact", "randomized"}));
+  build->add_option("--power-iterations", b->powerIterations, "randomized: power iterations Q in [0, 20] (default 2)");
+  build->add_option("--oversampling", b->oversampling, "randomized: extra random columns P >= 0 (default 10)");
+  build->add_option("--seed", b->seed, "randomized: seed of the random test matrix (default 0)");
+  build->add_flag("--float", b->useFloat, "compute in single precision (half the memory; files stay float64)");
   build->callback([b, build]() {
     if (b->outDir.empty() && b->out.empty()) throw morphage::InvalidArgument("pca build: give --out-dir D or --out model.h5");
     if (!b->out.empty()) morphage::AtomicFileSet::checkWritable(b->out);  // before the long work
@@ -146,19 +195,32 @@ void setupPca(CLI::App& app) {
       throw morphage::IOError(b->outDir, "exists and is not a directory");
     if (build->count("--variance") && !(b->variance > 0 && b->variance <= 1))
       throw morphage::InvalidArgument("pca build: --variance must be a fraction in (0, 1], got " + std::to_string(b->variance));
-    if (const auto h = morphage::readNpyHeader(b->samples); h.shape.size() != 2)
+    const auto h = morphage::readNpyHeader(b->samples);
+    if (h.shape.size() != 2)
       throw morphage::InvalidArgument(b->samples + ": expected a 2-D array (m samples x n values), got " +
                                       std::to_string(h.shape.size()) + "-D");
-    // Samples as the columns of an n x m matrix: the file's own layout, read without a copy; the
-    // build then computes the basis into the same memory.
-    Eigen::MatrixXd X = morphage::readNpyTransposed<double>(b->samples);
-    morphage::PCABuildOptions opt;
-    opt.maxComponents = b->components;
-    if (b->variance > 0) opt.varianceFraction = b->variance;
-    opt.normalization = b->unbiased ? morphage::PCANormalization::Unbiased : morphage::PCANormalization::Biased;
+    const bool randomized = b->method == "randomized";
+    for (const char* opt : {"--power-iterations", "--oversampling", "--seed"})
+      if (!randomized && build->count(opt))
+        throw morphage::InvalidArgument(std::string("pca build: ") + opt + " needs --method randomized");
+    if (randomized) {
+      const long m = long(h.shape[0]), n = long(h.shape[1]), mn = std::min(m, n);
+      if (!build->count("--components"))
+        throw morphage::InvalidArgument("pca build --method randomized: give --components K (1.." + std::to_string(mn) + ")");
+      if (build->count("--variance"))
+        throw morphage::InvalidArgument("pca build: --variance needs --method exact (randomized keeps --components K)");
+      if (b->components < 1 || b->components > mn)
+        throw morphage::InvalidArgument("pca build: --components " + std::to_string(b->components) + " outside [1, " +
+                                        std::to_string(mn) + "] = [1, min(m, n)] for " + b->samples + " (" +
+                                        std::to_string(m) + " x " + std::to_string(n) + ")");
+      if (b->powerIterations < 0 || b->powerIterations > 20)
+        throw morphage::InvalidArgument("pca build: --power-iterations " + std::to_string(b->powerIterations) +
+                                        " outside [0, 20]");
+      if (b->oversampling < 0)
+        throw morphage::InvalidArgument("pca build: --oversampling must be >= 0, got " + std::to_string(b->oversampling));
+    }
     morphage_cli::ProgressBar bar("pca build", !b->quiet);
-    opt.progress = bar.callback();
-    const Model model = Model::buildFromColumnsInPlace(X, opt);
+    const Model model = b->useFloat ? buildModelAs<float>(*b, bar.callback()) : buildModelAs<double>(*b, bar.callback());
     bar.finish();
     if (model.numComponents() == 0)
       throw morphage::NumericalError("pca build: " + b->samples + " has no variance (all samples are equal): a model "

@@ -12,7 +12,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <string>
+#include <vector>
 
 #include "model/model_support.hpp"
 #include "support/test_support.hpp"
@@ -166,4 +169,59 @@ assert bad.returncode == 1 and 'lambda' in bad.stderr
 print('ok')
 )");
   CHECK(run(python() + " " + gen + " " + cli() + " " + std::string(MORPHAGE_TEST_TMP_DIR)) == 0);
+}
+
+TEST_CASE("morphage pca build --method randomized writes the exact build's files", "[model][pca][cli][randomized_pca]") {
+  namespace fs = std::filesystem;
+  const RowMatrixd X = spectrumData(70, 240, 6.0, 101);
+  morphage::writeNpy(tmpPath("rpca_X.npy"), X);
+  const std::string base = tmpPath("rpca_model");
+  const std::string build = cli() + " pca build --quiet --samples " + tmpPath("rpca_X.npy") + " --components 10 --out-dir ";
+  REQUIRE(run(build + base + "_exact") == 0);
+  REQUIRE(run(build + base + "_rand --method randomized --power-iterations 3") == 0);
+  REQUIRE(run(build + base + "_float --method randomized --float") == 0);
+  const auto names = [](const std::string& dir) {
+    std::vector<std::string> v;
+    for (const auto& e : fs::directory_iterator(dir)) v.push_back(e.path().filename().string());
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  const auto expected = names(base + "_exact");
+  CHECK(expected == std::vector<std::string>{"basis.npy", "mean.npy", "model.json", "stddev.npy"});
+  CHECK(names(base + "_rand") == expected);
+  CHECK(names(base + "_float") == expected);
+  const Eigen::VectorXd sdE = morphage::readNpyVector<double>(base + "_exact/stddev.npy");
+  REQUIRE(sdE.size() == 10);
+  for (const std::string v : {"_rand", "_float"}) {
+    const Eigen::VectorXd sd = morphage::readNpyVector<double>(base + v + "/stddev.npy");
+    REQUIRE(sd.size() == 10);
+    CHECK(((sd - sdE).cwiseAbs().array() / sdE.array()).maxCoeff() < 1e-4);
+  }
+  // project and instance work on the randomized model; coefficients match the exact model's up
+  // to the sign of each component.
+  REQUIRE(run(cli() + " pca project --model " + base + "_rand --samples " + tmpPath("rpca_X.npy") + " --out " +
+              tmpPath("rpca_C.npy")) == 0);
+  REQUIRE(run(cli() + " pca project --model " + base + "_exact --samples " + tmpPath("rpca_X.npy") + " --out " +
+              tmpPath("rpca_Ce.npy")) == 0);
+  const RowMatrixd C = morphage::readNpyMatrix<double>(tmpPath("rpca_C.npy"));
+  const RowMatrixd Ce = morphage::readNpyMatrix<double>(tmpPath("rpca_Ce.npy"));
+  REQUIRE(C.rows() == 70);
+  REQUIRE(C.cols() == 10);
+  CHECK((C.cwiseAbs() - Ce.cwiseAbs()).cwiseAbs().maxCoeff() < 1e-4 * std::max(1.0, Ce.cwiseAbs().maxCoeff()));
+  {
+    std::ofstream obj(tmpPath("rpca_template.obj"));
+    for (int i = 0; i < 80; ++i) obj << "v " << i << " " << i % 7 << " " << i % 3 << "\n";
+    for (int i = 0; i < 78; ++i) obj << "f " << i + 1 << " " << i + 2 << " " << i + 3 << "\n";
+  }
+  REQUIRE(run(cli() + " pca instance --model " + base + "_float --coefficients " + tmpPath("rpca_C.npy") + " --template " +
+              tmpPath("rpca_template.obj") + " --out-dir " + base + "_inst 2>/dev/null") == 0);
+  CHECK(names(base + "_inst").size() == 70);
+  // Ranges are checked before any work; nothing is written.
+  fs::remove_all(base + "_bad");
+  CHECK(run(build + base + "_bad --method randomized --components 71 2>/dev/null") != 0);
+  CHECK(run(cli() + " pca build --quiet --samples " + tmpPath("rpca_X.npy") + " --components 0 --method randomized --out-dir " +
+            base + "_bad 2>/dev/null") != 0);
+  CHECK(run(build + base + "_bad --method randomized --power-iterations 21 2>/dev/null") != 0);
+  CHECK(run(build + base + "_bad --power-iterations 2 2>/dev/null") != 0);
+  CHECK(!fs::exists(base + "_bad"));
 }
