@@ -16,69 +16,12 @@
 
 #include "command.hpp"
 #include "common.hpp"
+#include "float_image_file.hpp"
 #include "progress_bar.hpp"
 
 namespace morphage_cli {
 
 namespace {
-
-struct QuiltLoaded {
-  morphage::Image<float> image;
-  bool sixteen = false;  // a 16-bit PNG
-  bool npy2d = false;    // an H x W .npy
-};
-
-QuiltLoaded quiltRead(const std::string& path) {
-  QuiltLoaded r;
-  const std::string ext = lowerExtension(path);
-  if (ext == ".npy") {
-    const morphage::NpyArray a = morphage::readNpy(path);
-    if (a.shape.size() != 2 && a.shape.size() != 3)
-      throw morphage::InvalidArgument(path + ": expected an H x W or H x W x C array, got shape " + a.shapeString());
-    const std::size_t H = a.shape[0], W = a.shape[1], C = a.shape.size() == 3 ? a.shape[2] : 1;
-    if (C == 0 || C > 64) throw morphage::InvalidArgument(path + ": channel count must be 1..64, got " + std::to_string(C));
-    r.npy2d = a.shape.size() == 2;
-    const std::vector<float> v = a.toVector<float>();
-    r.image = morphage::Image<float>(W, H, C);
-    std::copy(v.begin(), v.end(), r.image.data());
-    return r;
-  }
-  if (ext != ".png" && ext != ".jpg" && ext != ".jpeg")
-    throw morphage::InvalidArgument(path + ": input must be .png, .jpg or .npy");
-  const morphage::ImageInfo info = morphage::readImageInfo(path);
-  r.sixteen = info.format == "png" && info.bitDepth == 16;
-  if (r.sixteen) {
-    const auto im = morphage::readImage16(path);
-    r.image = morphage::Image<float>(im.width(), im.height(), im.channels());
-    for (std::size_t i = 0; i < im.size(); ++i) r.image.pixels()[i] = float(im.pixels()[i]) / 65535.0f;
-  } else {
-    const auto im = morphage::readImage(path);
-    r.image = morphage::Image<float>(im.width(), im.height(), im.channels());
-    for (std::size_t i = 0; i < im.size(); ++i) r.image.pixels()[i] = float(im.pixels()[i]) / 255.0f;
-  }
-  return r;
-}
-
-std::string quiltEncode(const std::string& out, const morphage::Image<float>& img, bool sixteen, bool npy2d) {
-  const std::string ext = lowerExtension(out);
-  if (ext == ".npy") {
-    if (npy2d && img.channels() == 1) return morphage::encodeNpy(img.data(), {img.height(), img.width()});
-    return morphage::encodeNpy(img.data(), {img.height(), img.width(), img.channels()});
-  }
-  if (img.channels() > 4)
-    throw morphage::InvalidArgument(out + ": a PNG holds 1..4 channels, the image has " + std::to_string(img.channels()) +
-                                    " (write .npy)");
-  auto quantise = [&](auto tag) {
-    using T = decltype(tag);
-    const double full = double(std::numeric_limits<T>::max());
-    morphage::Image<T> q(img.width(), img.height(), img.channels());
-    for (std::size_t i = 0; i < q.size(); ++i)
-      q.pixels()[i] = T(std::lround(std::min(1.0, std::max(0.0, double(img.pixels()[i]))) * full));
-    return q;
-  };
-  if (sixteen) return morphage::encodePNG(morphage::ImageView<const std::uint16_t>(quantise(std::uint16_t()).view()));
-  return morphage::encodePNG(morphage::ImageView<const std::uint8_t>(quantise(std::uint8_t()).view()));
-}
 
 void quiltRun(const std::string& input, const std::string& size, int patch, int overlap, double tolerance,
               std::uint64_t seed, int searchLevels, int refine, bool noCut, const std::string& out) {
@@ -105,7 +48,7 @@ void quiltRun(const std::string& input, const std::string& size, int patch, int 
     o.searchLevels = std::size_t(searchLevels);
   }
   requireMemory(4.0 * 3.0 * double(sz[0]) * double(sz[1]) * 4.0, "quilt " + size);
-  const QuiltLoaded in = quiltRead(input);
+  const FloatImageFile in = readFloatImageFile(input);
   requireMemory(4.0 * 3.0 * double(sz[0]) * double(sz[1]) * double(in.image.channels()), "quilt " + size);
   ProgressBar bar("quilt");
   o.progress = bar.callback();
@@ -114,7 +57,7 @@ void quiltRun(const std::string& input, const std::string& size, int patch, int 
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   bar.finish();
   morphage::AtomicFileSet files;
-  files.addBytes(out, quiltEncode(out, q, in.sixteen, in.npy2d));
+  files.addBytes(out, encodeFloatImageFile(out, q, in.sixteen, in.npy2d));
   files.commit();
   std::fprintf(stderr, "quilt: %zux%zux%zu -> %dx%d, patch %d overlap %d, search %s, %.3f s\n", in.image.width(),
                  in.image.height(), in.image.channels(), sz[0], sz[1], patch, overlap,
