@@ -34,7 +34,7 @@ namespace {
 struct RenderArgs {
   std::string mesh, texture, normalMap, scene, brdf, env, size, out, outFloat;
   std::vector<std::string> normalMaps;
-  bool shadows = false, rayShadows = false;
+  bool shadows = false, rayShadows = false, png16 = false;
   int supersample = 1;
 };
 
@@ -165,8 +165,10 @@ void runRender(const RenderArgs& a) {
   std::string texPath = a.texture;
   if (texPath.empty() && !mesh.textureFile.empty()) {
     namespace fs = std::filesystem;
+    // The OBJ reader already resolves the material's map against the OBJ's folder; a bare name
+    // from another reader is taken relative to the mesh file.
     fs::path p(mesh.textureFile);
-    if (p.is_relative()) p = fs::path(a.mesh).parent_path() / p;
+    if (!fs::exists(p) && p.is_relative()) p = fs::path(a.mesh).parent_path() / p;
     texPath = p.string();
     if (!fs::exists(texPath))
       throw morphage::InvalidArgument(a.mesh + ": its texture '" + mesh.textureFile + "' does not exist (looked for " +
@@ -339,14 +341,21 @@ void runRender(const RenderArgs& a) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   bar.finish();
 
-  // Tone mapping: clamp to [0, 1], sRGB encode, 8 bits.
+  // Tone mapping: clamp to [0, 1], sRGB encode, 8 (or with --png16 16) bits.
   const std::size_t OW = color.width(), OH = color.height();
-  morphage::Image<std::uint8_t> png(OW, OH, 3);
-  for (std::size_t k = 0; k < color.size(); ++k) {
+  for (std::size_t k = 0; k < color.size(); ++k)
     if (!std::isfinite(color.data()[k])) throw morphage::NumericalError("render: non-finite pixel value");
-    png.data()[k] = std::uint8_t(std::lround(255.0f * morphage::linearToSrgb(color.data()[k])));
+  if (a.png16) {
+    morphage::Image<std::uint16_t> png(OW, OH, 3);
+    for (std::size_t k = 0; k < color.size(); ++k)
+      png.data()[k] = std::uint16_t(std::lround(65535.0f * morphage::linearToSrgb(color.data()[k])));
+    outputs.addBytes(a.out, morphage::encodePNG(morphage::ImageView<const std::uint16_t>(png.view())));
+  } else {
+    morphage::Image<std::uint8_t> png(OW, OH, 3);
+    for (std::size_t k = 0; k < color.size(); ++k)
+      png.data()[k] = std::uint8_t(std::lround(255.0f * morphage::linearToSrgb(color.data()[k])));
+    outputs.addBytes(a.out, morphage::encodePNG(png.view()));
   }
-  outputs.addBytes(a.out, morphage::encodePNG(png.view()));
   if (!a.outFloat.empty()) {
     if (floatExt == ".npy") outputs.addBytes(a.outFloat, morphage::encodeNpy(color.data(), {OH, OW, 3}));
     else {
@@ -381,7 +390,8 @@ void setupRender(CLI::App& app) {
   c->add_option("--env", a->env, "equirectangular environment map (Radiance .hdr)");
   c->add_option("--size", a->size, "image size WxH (default 1024x1024, or the calibrated camera's)");
   c->add_option("--supersample", a->supersample, "k x k samples per pixel (1..8)")->capture_default_str();
-  c->add_option("--out", a->out, "output PNG (8-bit sRGB)")->required();
+  c->add_option("--out", a->out, "output PNG (8-bit sRGB; 16-bit with --png16)")->required();
+  c->add_flag("--png16", a->png16, "write the PNG with 16 bits per channel (sRGB)");
   c->add_option("--out-float", a->outFloat, "linear float image before tone mapping (.npy H x W x 3 float32, or .hdr)");
   c->callback([a] { runRender(*a); });
 }

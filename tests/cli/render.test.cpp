@@ -6,12 +6,14 @@
 #include <morphage/io/image_io.hpp>
 #include <morphage/io/npy.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <vector>
 #include <sys/wait.h>
 
 #include "support/test_support.hpp"
@@ -359,4 +361,27 @@ TEST_CASE("CLI render: bad input gives a clear error and writes nothing", "[cli]
   const auto png = morphage::readImage(out);
   CHECK(png.width() == 64);
   CHECK(png.height() == 48);
+}
+
+TEST_CASE("CLI render: the OBJ's own texture from a relative path; --png16 is the sRGB of the float image", "[cli][render]") {
+  const std::string dir = renderCliDir("png16");
+  // Run from the data folder's parent with a relative mesh path: the texture named in the MTL is
+  // found beside the OBJ (not looked up twice relative to it).
+  const std::string cd = "cd '" + std::string(MORPHAGE_TEST_DATA_DIR) + "' && ";
+  REQUIRE(morphage_test::run(cd + "'" + morphage_test::cli() + "' render --mesh cyberware/paul.obj --size 120x100 --png16 --out '" +
+                             dir + "/a.png' --out-float '" + dir + "/a.npy' --quiet") == 0);
+  const morphage::ImageInfo info = morphage::readImageInfo(dir + "/a.png");
+  CHECK(info.bitDepth == 16);
+  const auto png = morphage::readImage16(dir + "/a.png");
+  const std::vector<float> f = morphage::readNpy(dir + "/a.npy").toVector<float>();  // 100 x 120 x 3
+  REQUIRE(png.width() == 120);
+  REQUIRE(png.height() == 100);
+  REQUIRE(f.size() == png.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < png.size(); ++k) {
+    const double c = std::min(1.0, std::max(0.0, double(f[k])));
+    const double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055;
+    worst = std::max(worst, std::abs(double(png.pixels()[k]) / 65535.0 - s));
+  }
+  CHECK(worst <= 0.51 / 65535.0);
 }
