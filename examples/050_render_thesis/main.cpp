@@ -17,6 +17,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
@@ -203,8 +205,9 @@ void writeStrip(const std::string& path, const std::vector<Image<float>>& panels
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   const std::string outDir = argc > 1 ? argv[1] : "out";
+  std::filesystem::create_directories(outDir);
   const Head h = makeHead();
   RenderScene base = defaultPortraitScene().scene;
   // Figure 5.21: smooth, one displacement (green) for all channels, three displacements.
@@ -260,5 +263,9 @@ int main(int argc, char** argv) {
   e2.lights[0].size = 3;
   writeStrip(outDir + "/render_environment.png",
              {renderPanel(h, e, 3, ShadowMode::None), renderPanel(h, e2, 3, ShadowMode::ShadowMap)});
+  std::printf("wrote %s/render_{normal_maps,brdf,light_directions,shadows,environment}.png\n", outDir.c_str());
   return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "example_050_render_thesis: %s\n", e.what());
+  return 1;
 }
