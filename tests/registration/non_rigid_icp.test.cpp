@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -114,6 +115,16 @@ TEST_CASE("NonRigidICP: float and double factorisations agree; options are valid
   NonRigidICPOptions badW;
   badW.vertexDataWeight = {1.0, 2.0};
   CHECK_THROWS_AS(NonRigidICP<Mesh>(w.templ, badW), InvalidArgument);
+  for (int k = 0; k < 5; ++k) {  // the acceleration, folding guard, resolution and stopping settings
+    NonRigidICPOptions o;
+    if (k == 0) o.andersonDepth = -1;
+    if (k == 1) o.flipRepairs = -1;
+    if (k == 2) o.referenceVertices = 0;
+    if (k == 3) o.referenceVertices = std::numeric_limits<double>::quiet_NaN();
+    if (k == 4) o.medianChangeTolerance = 0;
+    CAPTURE(k);
+    CHECK_THROWS_AS(NonRigidICP<Mesh>(w.templ, o), InvalidArgument);
+  }
   CHECK_THROWS_AS(a.setLandmarks({{-1, Eigen::Vector3d::Zero(), 1.0}}), InvalidArgument);
   CHECK_THROWS_AS(a.setLandmarks({{100000, Eigen::Vector3d::Zero(), 1.0}}), InvalidArgument);
   // cancellation through the progress callback

@@ -542,6 +542,12 @@ private:
     if (!(o.minMatchedFraction >= 0 && o.minMatchedFraction <= 1))
       throw InvalidArgument("NonRigidICP: minMatchedFraction must be in [0, 1]");
     if (o.maxIterationsPerLevel < 1) throw InvalidArgument("NonRigidICP: maxIterationsPerLevel must be >= 1");
+    if (o.andersonDepth < 0) throw InvalidArgument("NonRigidICP: andersonDepth must be >= 0 (0 = plain steps)");
+    if (o.flipRepairs < 0) throw InvalidArgument("NonRigidICP: flipRepairs must be >= 0 (0 = no folding guard)");
+    if (!(o.referenceVertices > 0) || !std::isfinite(o.referenceVertices))
+      throw InvalidArgument("NonRigidICP: referenceVertices must be a positive number, got " + std::to_string(o.referenceVertices));
+    if (!(o.medianChangeTolerance > 0) || !std::isfinite(o.medianChangeTolerance))
+      throw InvalidArgument("NonRigidICP: medianChangeTolerance must be positive, got " + std::to_string(o.medianChangeTolerance));
     if (!(o.gamma > 0)) throw InvalidArgument("NonRigidICP: gamma must be positive");
     if (!(o.landmarkWeight >= 0)) throw InvalidArgument("NonRigidICP: landmarkWeight must be >= 0");
     if (!(o.robustScale > 0)) throw InvalidArgument("NonRigidICP: robustScale must be positive");
