@@ -23,6 +23,7 @@
 #include "morphage/core/memory_budget.hpp"
 #include "morphage/core/number_text.hpp"
 #include "morphage/core/parallel_for.hpp"
+#include "morphage/core/parallel_progress.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/core/random.hpp"
 #include "morphage/fitting/attribute_fitter.hpp"

@@ -27,6 +27,7 @@
 
 #include "morphage/core/error.hpp"
 #include "morphage/core/parallel_for.hpp"
+#include "morphage/core/parallel_progress.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/geometry/mesh_arrays.hpp"
 #include "morphage/geometry/normals.hpp"
@@ -103,8 +104,8 @@ GeometryMap<Scalar> geometryMapOf(const PointMatrix<double>& V, const TriangleMa
     for (int b = b0; b <= b1; ++b) buckets[std::size_t(b)].push_back(std::int32_t(f));
   }
   std::vector<std::size_t> coveredIn(static_cast<std::size_t>(nbands), 0), overlapIn(static_cast<std::size_t>(nbands), 0);
-  std::atomic<std::size_t> bandsDone{0};
   reportProgress(opt.progress, "geometry map", 0, std::size_t(nbands));
+  ParallelProgress bandsDone(opt.progress, "geometry map", std::size_t(nbands));
   parallel_for<int>(0, nbands, [&](int b) {
     const int r0 = b * band, r1 = std::min(height, r0 + band);
     for (const std::int32_t f : buckets[std::size_t(b)]) {
@@ -143,9 +144,9 @@ GeometryMap<Scalar> geometryMapOf(const PointMatrix<double>& V, const TriangleMa
         }
       });
     }
-    const std::size_t done = ++bandsDone;
-    if (onCallingThread()) reportProgress(opt.progress, "geometry map", done, std::size_t(nbands));
+    bandsDone.tick();
   });
+  bandsDone.finish();
   for (int b = 0; b < nbands; ++b) {
     g.coveredTexels += coveredIn[std::size_t(b)];
     g.overlappingTexels += overlapIn[std::size_t(b)];

@@ -37,6 +37,7 @@
 #include "morphage/capture/geometry_map.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/core/parallel_for.hpp"
+#include "morphage/core/parallel_progress.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/geometry/bvh.hpp"
 #include "morphage/geometry/mesh_arrays.hpp"
@@ -166,7 +167,7 @@ CameraTexture cameraTexture(const GeometryMap<GS>& gm, const PointMatrix<double>
     anglePerPixel = std::acos(std::min(1.0, r0.direction.dot(r1.direction)));
   }
   const bool cubic = opt.sampling == TextureSampling::Bicubic;
-  std::atomic<std::size_t> rows{0};
+  ParallelProgress rows(progress, "texture: camera " + cam.name(), H);
   std::atomic<std::size_t> count{0};
   parallel_for<std::size_t>(0, H, [&](std::size_t y) {
     std::size_t local = 0;
@@ -220,9 +221,9 @@ CameraTexture cameraTexture(const GeometryMap<GS>& gm, const PointMatrix<double>
       ++local;
     }
     count += local;
-    const std::size_t r = ++rows;
-    if (onCallingThread() && progress) reportProgress(progress, "texture: camera " + cam.name(), r, H);
+    rows.tick();
   }, std::size_t(4));
+  rows.finish();
   out.visibleTexels = count;
   return out;
 }

@@ -25,6 +25,7 @@
 #include "morphage/core/constants.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/core/parallel_for.hpp"
+#include "morphage/core/parallel_progress.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/image/image.hpp"
 #include "morphage/core/large_buffer.hpp"
@@ -743,31 +744,12 @@ private:
     if (W_ - 1 - i != i) put(W_ - 1 - i, fm, fi);
   }
 
-  // Progress from the calling thread only, strictly increasing.
-  struct ColumnProgress {
-    const ProgressCallback& cb;
-    const char* stage;
-    std::size_t total;
-    std::atomic<std::size_t> done{0};
-    std::size_t reported = 0;  // touched by the calling thread only
-    void tick() {
-      const std::size_t d = ++done;
-      if (cb && onCallingThread() && d > reported) {
-        reported = d;
-        reportProgress(cb, stage, d, total);
-      }
-    }
-    void finish() {
-      if (cb && reported < total) reportProgress(cb, stage, total, total);
-    }
-  };
-
   void buildExact(const std::vector<Sample>& samples, const ProgressCallback& progress) {
     std::vector<std::size_t> all(samples.size());
     std::iota(all.begin(), all.end(), std::size_t(0));
     const ExactSet set = prepareExact(samples, all);
     const int pairs = (W_ + 1) / 2;
-    ColumnProgress prog{progress, "Parzen map (exact)", std::size_t(pairs)};
+    ParallelProgress prog(progress, "Parzen map (exact)", std::size_t(pairs));
     parallel_for(0, pairs, [&](int i) {
       const std::size_t n = std::size_t(H_) * std::size_t(A_);
       std::vector<double> fi(n, 0.0), fm(n, 0.0), gv;
