@@ -14,6 +14,7 @@ core=(
   libsvm-tools libtinyobjloader-dev              # peers: LIBSVM (svm-train/svm-predict), tinyobjloader
   inventor-clients                               # ivcat, converts the Cyberware heads (fetch-data.sh)
   doxygen
+  chromium                                       # headless browser for the progression page test
 )
 peers=(libinsighttoolkit5-dev libosmesa6-dev libembree-dev)
 
@@ -31,3 +32,18 @@ if ((${#missing[@]})); then
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 echo "install-deps: all ${#want[@]} packages present"
+
+# puppeteer-core for tests/browser (the progression page test), pinned by its package-lock.json;
+# it drives the Debian chromium above and downloads no browser. Only when node and npm are present,
+# and only when node_modules is older than the lock file.
+browser_dir="$(cd "$(dirname "$0")/.." && pwd)/tests/browser"
+if command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1; then
+  if [[ "$browser_dir/node_modules/.package-lock.json" -nt "$browser_dir/package-lock.json" ]]; then
+    echo "install-deps: tests/browser/node_modules is up to date"
+  else
+    echo "install-deps: npm ci --prefix tests/browser --no-audit --no-fund (puppeteer-core for the browser test)"
+    PUPPETEER_SKIP_DOWNLOAD=1 npm ci --prefix "$browser_dir" --no-audit --no-fund
+  fi
+else
+  echo "install-deps: node/npm not found: tests/browser (progression_page_browser) cannot run"
+fi

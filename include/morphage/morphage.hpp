@@ -7,6 +7,9 @@
 
 #include "morphage/adaptors/eigen_mesh.hpp"
 #include "morphage/adaptors/vector_mesh.hpp"
+#include "morphage/aging/age_progression.hpp"
+#include "morphage/aging/aging_model.hpp"
+#include "morphage/aging/aging_model_builder.hpp"
 #include "morphage/capture/camera_model.hpp"
 #include "morphage/capture/geometry_map.hpp"
 #include "morphage/capture/io/cameras_json.hpp"
@@ -107,5 +110,6 @@
 #include "morphage/wrinkle/labeled_curves.hpp"
 #include "morphage/wrinkle/parzen_map3d.hpp"
 #include "morphage/wrinkle/rejection_wrinkle_sampler.hpp"
+#include "morphage/wrinkle/wrinkle_appearance.hpp"
 #include "morphage/wrinkle/wrinkle_maps.hpp"
 #include "morphage/wrinkle/wrinkle_model.hpp"

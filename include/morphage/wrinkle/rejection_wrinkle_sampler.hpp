@@ -157,13 +157,26 @@ public:
   /// each age's mean count over faces is the count model's m(a). Each present wrinkle is cut to
   /// the middle l(a) / l(a_max) of its length (length model, ratio clamped to [0.25, 1]).
   Progression sampleNested(const std::vector<double>& ages, std::uint64_t seed) const {
+    Random rng(seed);
+    const double z = rng.normal();
+    return nested(ages, rng, z);
+  }
+
+  /// The same with the face's count quantile z given (count round(m(a) + s(a) z)); the
+  /// constellation is drawn from `seed`.
+  Progression sampleNested(const std::vector<double>& ages, std::uint64_t seed, double z) const {
+    if (!std::isfinite(z)) throw InvalidArgument("RejectionWrinkleSampler::sampleNested: z is not finite");
+    Random rng(seed);
+    return nested(ages, rng, z);
+  }
+
+ private:
+  Progression nested(const std::vector<double>& ages, Random& rng, double z) const {
     if (ages.empty()) throw InvalidArgument("RejectionWrinkleSampler::sampleNested: no ages");
     for (double a : ages)
       if (!std::isfinite(a) || a < 0 || a > 150)
         throw InvalidArgument("RejectionWrinkleSampler::sampleNested: age " + std::to_string(a) + " outside [0, 150]");
     const double maxAge = *std::max_element(ages.begin(), ages.end());
-    Random rng(seed);
-    const double z = rng.normal();
     auto countAt = [&](double a) {
       return int(std::max(0.0, std::round(count_.mean(a) + std::sqrt(count_.variance(a)) * z)));
     };
@@ -192,6 +205,7 @@ public:
     return p;
   }
 
+ public:
   /// Mean occurrence probability along a curve (eq. 5.11), n = max(8, length) points.
   double meanProbability(const BezierBand<double>& c) const {
     const int n = std::max(8, int(std::ceil(c.length())));

@@ -1,0 +1,225 @@
+// `morphage age`: age progression of a 3D face with shape aging and wrinkles, rendered
+// (thesis 6.1, 6.4), and `morphage aging build-model`: the model directory from a population.
+//   morphage age --model M --face F.obj [--texture T.png] [--age 35] --to 45,55,65,75 [--seed S]
+//       [--sigma 0.01] [--linear] [--no-wrinkles] [--size 1024] [--render-size 1024] --out-dir O
+//   morphage aging build-model --population P --out-dir M
+// Outputs of `age` (per target a): age_<a>.obj, age_<a>_texture.png, age_<a>_displacement.npy,
+// age_<a>_normals_{r,g,b}.png, age_<a>_render.png, age_<a>_shading.png; progression.png,
+// progression.html, report.json - written as one unit after everything has been computed.
+#if MORPHAGE_HAVE_HDF5
+#include <morphage/aging/age_progression.hpp>
+#include <morphage/aging/aging_model.hpp>
+#include <morphage/aging/aging_model_builder.hpp>
+#endif
+#include <morphage/core/atomic_file.hpp>
+#include <morphage/io/npy.hpp>
+#include <morphage/io/obj.hpp>
+#include <morphage/io/png_encoder.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "common.hpp"
+#include "contact_sheet.hpp"
+#include "progress_bar.hpp"
+#include "progression_page.hpp"
+
+namespace morphage_cli {
+
+namespace {
+
+struct AgeArgs {
+  std::string model, face, texture, outDir, to;
+  std::optional<double> age;
+  std::uint64_t seed = 0;
+  double sigma = 0.01;
+  bool linear = false, noWrinkles = false, clampAges = false;
+  int size = 1024, renderSize = 1024;
+};
+
+#if MORPHAGE_HAVE_HDF5
+std::vector<double> parseAges(const std::string& s) {
+  std::vector<double> out;
+  std::size_t pos = 0;
+  while (pos <= s.size()) {
+    const std::size_t c = s.find(',', pos);
+    const std::string tok = s.substr(pos, c == std::string::npos ? std::string::npos : c - pos);
+    char* end = nullptr;
+    const double v = std::strtod(tok.c_str(), &end);
+    if (tok.empty() || end != tok.c_str() + tok.size() || !std::isfinite(v))
+      throw morphage::InvalidArgument("--to: '" + tok + "' is not an age (expected A1,A2,...)");
+    out.push_back(v);
+    if (c == std::string::npos) break;
+    pos = c + 1;
+  }
+  return out;
+}
+
+/// "45" for whole ages, "45.5" otherwise: the file-name part of an age.
+std::string ageName(double a) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", a);
+  return b;
+}
+
+void runAge(const AgeArgs& a) {
+  // Check everything before the long work: arguments, model, face, texture, output folder.
+  const std::vector<double> requested = parseAges(a.to);
+  for (std::size_t i = 0; i < requested.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (ageName(requested[i]) == ageName(requested[j])) throw morphage::InvalidArgument("--to: age " + ageName(requested[i]) + " given twice");
+  if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
+    throw morphage::IOError(a.outDir, "exists and is not a directory");
+  const morphage::AgingModel model = morphage::AgingModel::load(a.model);
+  const morphage::TriangleMesh<double> face = morphage::readOBJ<double>(a.face);
+  morphage::Image<std::uint8_t> texture;
+  if (!a.texture.empty()) texture = morphage::readImage(a.texture);
+  else if (!face.textureFile.empty() && std::filesystem::exists(face.textureFile)) texture = morphage::readImage(face.textureFile);
+  morphage::AgeProgressionOptions opt;
+  opt.linear = a.linear;
+  opt.wrinkles = !a.noWrinkles;
+  opt.clampAges = a.clampAges;
+  opt.mapSize = a.size;
+  opt.renderSize = a.renderSize;
+  opt.sigma = a.sigma;
+  opt.seed = a.seed;
+  requireMemory(double(requested.size()) * (double(a.size) * a.size * 70.0 + double(a.renderSize) * a.renderSize * 60.0),
+                "age: " + std::to_string(requested.size()) + " ages at " + std::to_string(a.size) + "^2");
+  ProgressBar bar("age");
+  opt.progress = bar.callback();
+  const morphage::AgeProgression job(model, opt);
+  std::vector<std::string> warnings;
+  job.checkInputs(face, requested, &warnings);
+  for (const auto& w : warnings) std::fprintf(stderr, "age: warning: %s\n", w.c_str());
+
+  const morphage::AgeProgressionResult res = job.run(face, texture.empty() ? nullptr : &texture, a.age, requested);
+  bar.finish();
+
+  morphage::AtomicFileSet out;
+  const std::string dir = a.outDir + "/";
+  nlohmann::json rep;
+  rep["model"] = a.model;
+  rep["face"] = a.face;
+  rep["synthetic_model"] = model.synthetic;
+  if (model.synthetic) rep["note"] = "SYNTHETIC model: " + model.note;
+  rep["start_age"] = res.startAge;
+  rep["start_age_estimated"] = res.startAgeEstimated;
+  rep["seed"] = a.seed;
+  rep["sigma"] = a.sigma;
+  rep["method"] = a.linear ? "linear" : "svr";
+  rep["wrinkles"] = !a.noWrinkles;
+  rep["map_size"] = a.size;
+  rep["sampled_wrinkles"] = res.sampledWrinkles;
+  rep["warnings"] = warnings;
+  for (const auto& kv : res.startAttributes) rep["start_attributes"][kv.first] = kv.second;
+  std::vector<const morphage::Image<std::uint8_t>*> tiles;
+  std::vector<std::string> captions;
+  std::vector<ProgressionFrame> frames;
+  for (const morphage::AgeFrame& f : res.frames) {
+    const std::string p = dir + "age_" + ageName(f.target);
+    morphage::TriangleMesh<double> mesh = f.mesh;
+    out.addBytes(p + ".obj", morphage::encodeOBJ(mesh));
+    out.addBytes(p + "_texture.png", morphage::encodePNG(f.texture.view()));
+    out.addBytes(p + "_displacement.npy", morphage::encodeNpy(f.displacement.data(), {f.displacement.height(), f.displacement.width(), 3}));
+    const char* ch = "rgb";
+    for (int c = 0; c < 3; ++c) {
+      morphage::Image<std::uint8_t> n(f.normals.width(), f.normals.height(), 3);
+      for (std::size_t k = 0; k < n.width() * n.height(); ++k)
+        for (int j = 0; j < 3; ++j)
+          n.data()[3 * k + std::size_t(j)] = std::uint8_t(std::lround(127.5f * (f.normals.data()[9 * k + std::size_t(3 * c + j)] + 1.0f)));
+      out.addBytes(p + "_normals_" + std::string(1, ch[c]) + ".png", morphage::encodePNG(n.view()));
+    }
+    const std::string renderPng = morphage::encodePNG(f.render.view()), shadingPng = morphage::encodePNG(f.shading.view());
+    out.addBytes(p + "_render.png", renderPng);
+    out.addBytes(p + "_shading.png", shadingPng);
+    frames.push_back({f.target, renderPng, shadingPng});
+    tiles.push_back(&f.render);
+    captions.push_back("age " + ageName(f.target));
+    nlohmann::json j;
+    j["target"] = f.target;
+    j["predicted"] = f.predicted;
+    j["wrinkle_ids"] = f.wrinkleIds;
+    j["wrinkle_count"] = f.wrinkleIds.size();
+    j["expected_wrinkles"] = f.expectedWrinkles;
+    j["seconds"] = f.seconds;
+    j["fit_rounds"] = f.fitRounds;
+    for (const auto& kv : f.attributes) j["attributes"][kv.first] = kv.second;
+    for (const auto& kv : f.colorAttributes) j["color_attributes"][kv.first] = kv.second;
+    rep["ages"].push_back(j);
+  }
+  const std::string footer = model.synthetic ? "synthetic model - not measured data" : "";
+  const morphage::Image<std::uint8_t> sheet = contactSheet(tiles, captions, std::min(512, a.renderSize), footer);
+  out.addBytes(dir + "progression.png", morphage::encodePNG(sheet.view()));
+  out.addBytes(dir + "progression.html",
+               progressionHtml(frames, "morphage age progression: " + std::filesystem::path(a.face).filename().string(),
+                               model.synthetic ? "Synthetic aging model (generated faces, not measured data)." : "Aging model: " + a.model));
+  out.addBytes(dir + "report.json", rep.dump(2) + "\n");
+  makeDirectory(a.outDir);
+  out.commit();
+  std::fprintf(stderr, "age: %zu ages from %.1f%s -> %s\n", res.frames.size(), res.startAge,
+               res.startAgeEstimated ? " (estimated)" : "", a.outDir.c_str());
+  for (const auto& f : res.frames)
+    std::fprintf(stderr, "  age %s: predicted %.2f, %zu wrinkles (expected %.1f), %.2f s\n", ageName(f.target).c_str(), f.predicted,
+                 f.wrinkleIds.size(), f.expectedWrinkles, f.seconds);
+}
+#endif
+
+void setupAge(CLI::App& app) {
+  auto a = std::make_shared<AgeArgs>();
+  auto* c = app.add_subcommand("age", "Age progression of a 3D face: shape aging by attribute fitting plus rendered wrinkles (thesis 6.1, 6.4)");
+  c->add_option("--model", a->model, "aging model directory (morphage aging build-model)")->required();
+  c->add_option("--face", a->face, "face mesh registered onto the model template (.obj)")->required();
+  c->add_option("--texture", a->texture, "texture in the template's UV domain (default: the OBJ's map_Kd, else the model's mean)");
+  c->add_option("--age", a->age, "start age (default: estimated by the age SVR)");
+  c->add_option("--to", a->to, "target ages A1,A2,...")->required();
+  c->add_option("--seed", a->seed, "random seed (wrinkles, skin detail)")->capture_default_str();
+  c->add_option("--sigma", a->sigma, "randomness of the wrinkle strengths")->capture_default_str();
+  c->add_flag("--linear", a->linear, "attribute vectors (linear regression) instead of the SVRs");
+  c->add_flag("--no-wrinkles", a->noWrinkles, "shape and colour aging only");
+  c->add_flag("--clamp-ages", a->clampAges, "clamp targets outside the model's age range (with a warning) instead of failing");
+  c->add_option("--size", a->size, "texture, displacement and normal maps are SIZE x SIZE")->capture_default_str();
+  c->add_option("--render-size", a->renderSize, "renders are N x N pixels")->capture_default_str();
+  c->add_option("--out-dir", a->outDir, "output folder")->required();
+#if MORPHAGE_HAVE_HDF5
+  c->callback([a] { runAge(*a); });
+#else
+  c->callback([] { throw morphage::InvalidArgument("age: this morphage was built without HDF5 (statismo models)"); });
+#endif
+
+  auto* g = app.add_subcommand("aging", "Aging model directories");
+  g->require_subcommand(1);
+  auto* b = g->add_subcommand("build-model", "Train an aging model directory from a population folder (aging/aging_model_builder.hpp)");
+  auto pop = std::make_shared<std::string>(), out = std::make_shared<std::string>();
+  auto colorRes = std::make_shared<int>(128);
+  b->add_option("--population", *pop, "population folder with population.json")->required();
+  b->add_option("--out-dir", *out, "model directory to write")->required();
+  b->add_option("--color-resolution", *colorRes, "side of the colour model's texture")->capture_default_str();
+#if MORPHAGE_HAVE_HDF5
+  b->callback([=] {
+    if (std::filesystem::exists(*out) && !std::filesystem::is_directory(*out)) throw morphage::IOError(*out, "exists and is not a directory");
+    ProgressBar bar("aging build-model");
+    morphage::AgingModelBuildOptions o;
+    o.colorResolution = *colorRes;
+    o.progress = bar.callback();
+    const auto r = morphage::buildAgingModel(*pop, *out, o);
+    bar.finish();
+    std::fprintf(stderr, "aging build-model: %zu faces of %zu vertices%s, shape %ld components, colour %ld, %zu wrinkle curves -> %s\n",
+                 r.faces, r.vertices, r.synthetic ? " (SYNTHETIC)" : "", r.shapeComponents, r.colorComponents, r.curves, out->c_str());
+    for (const auto& kv : r.cvCorrelation) std::fprintf(stderr, "  %s SVR: cross-validated r^2 %.3f\n", kv.first.c_str(), kv.second);
+  });
+#else
+  b->callback([] { throw morphage::InvalidArgument("aging build-model: this morphage was built without HDF5 (statismo models)"); });
+#endif
+}
+
+}  // namespace
+
+MORPHAGE_CLI_COMMAND(setupAge);
+
+}  // namespace morphage_cli

@@ -1,0 +1,574 @@
+/// \file age_progression.hpp
+/// Age progression of a 3D face (thesis 6.1, 6.4): shape and colour aging by attribute fitting,
+/// plus wrinkles sampled once for the oldest age and shown as an age-dependent nested subset,
+/// drawn into the texture (shading) and into three displacement maps with fine structure,
+/// turned into per-channel normal maps (eq. 5.16) and rendered textured and shading-only with
+/// the same camera and lights at every age.
+///
+/// For each target age a:
+///  1. shape: alpha_a = argmin of the AttributeFitter energy with age = a and every other
+///     attribute held at its value for the input face, plus the identity term (4.2); the SVR
+///     models (or the linear ones, `linear`). Attribute residuals are measured in percent of the
+///     attribute's training range; when the result misses the age by more than `ageTolerance`
+///     years or moves a held attribute by more than `keepTolerance` of its range, the weight of
+///     the missed term is raised tenfold and the fit repeated (up to 6 times); a fit that still
+///     misses throws NumericalError. The output mesh is the input plus the model change
+///     U diag(sigma) (alpha_a - alpha_org), so detail the model cannot represent is kept.
+///  2. colour: the same fit on the colour model's coefficients of the (downsampled) texture;
+///     the change of the colour instance is upsampled and added to the full-resolution texture.
+///  3. wrinkles: RejectionWrinkleSampler::sampleNested for all ages with one seed; the face's
+///     count quantile z is a low-discrepancy function of the seed, z = Phi^-1(frac(0.5 + seed
+///     (sqrt(5) - 1) / 2)), so consecutive seeds cover the count distribution evenly (a batch of
+///     faces has the count model's mean count at every age). Per wrinkle a strength
+///     max(0, 1 + sigma z_k) (the thesis's randomness sigma on the wrinkle coefficients).
+///  4. maps: the template is rasterised once into an S x S texture (triangle ids,
+///     barycentrics); the aged positions and normals are interpolated per age, the
+///     displacement D_c (wrinkle/wrinkle_appearance.hpp) applied along the normal and the
+///     normal map of each displaced geometry map computed by eq. 5.16; uncovered texels are
+///     filled by push-pull so texture filtering at seams sees no zeros.
+/// Deterministic for a seed at any thread count.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "morphage/aging/aging_model.hpp"
+#include "morphage/capture/geometry_map.hpp"
+#include "morphage/core/error.hpp"
+#include "morphage/core/parallel_for.hpp"
+#include "morphage/core/progress.hpp"
+#include "morphage/core/random.hpp"
+#include "morphage/fitting/attribute_fitter.hpp"
+#include "morphage/geometry/normals.hpp"
+#include "morphage/image/image.hpp"
+#include "morphage/image/image_quilting.hpp"
+#include "morphage/image/push_pull.hpp"
+#include "morphage/render/camera.hpp"
+#include "morphage/render/scene_renderer.hpp"
+#include "morphage/render/texture_sampler.hpp"
+#include "morphage/wrinkle/rejection_wrinkle_sampler.hpp"
+#include "morphage/wrinkle/wrinkle_appearance.hpp"
+
+namespace morphage {
+
+/// Settings of an age progression.
+struct AgeProgressionOptions {
+  bool linear = false;            ///< attribute vectors (linear regressors) instead of the SVRs
+  bool wrinkles = true;           ///< synthesize wrinkles (needs a wrinkle model)
+  bool clampAges = false;         ///< clamp targets outside the training range (warning) instead of failing
+  int mapSize = 1024;             ///< S: texture, displacement and normal maps are S x S
+  int renderSize = 1024;          ///< renders are renderSize x renderSize
+  double sigma = 0.01;            ///< randomness of the wrinkle strengths
+  std::uint64_t seed = 0;
+  double identityWeight = 0.1;    ///< lambda_id on the standardised coefficients
+  double ageTolerance = 0.3;      ///< years
+  double keepTolerance = 0.005;   ///< fraction of an attribute's range
+  ProgressCallback progress;
+
+  void validate() const {
+    if (mapSize < 16 || mapSize > 8192) throw InvalidArgument("AgeProgression: map size must be in 16..8192, got " + std::to_string(mapSize));
+    if (renderSize < 16 || renderSize > 8192)
+      throw InvalidArgument("AgeProgression: render size must be in 16..8192, got " + std::to_string(renderSize));
+    if (!(sigma >= 0 && sigma <= 1)) throw InvalidArgument("AgeProgression: sigma must be in [0, 1], got " + std::to_string(sigma));
+    if (!(identityWeight >= 0 && std::isfinite(identityWeight))) throw InvalidArgument("AgeProgression: identity weight must be >= 0");
+    if (!(ageTolerance > 0 && keepTolerance > 0)) throw InvalidArgument("AgeProgression: tolerances must be > 0");
+  }
+};
+
+/// One aged face.
+struct AgeFrame {
+  double target = 0;                        ///< requested age (after clamping)
+  double predicted = 0;                     ///< the age SVR on the output shape
+  std::map<std::string, double> attributes; ///< every attribute's SVR prediction on the output
+  std::map<std::string, double> colorAttributes;  ///< colour-model predictions (when present)
+  TriangleMesh<double> mesh;                ///< aged shape, template faces and UVs
+  Image<std::uint8_t> texture;              ///< S x S RGB, sRGB
+  Image<float> displacement;                ///< S x S x 3 (r, g, b), model units
+  Image<float> normals;                     ///< S x S x 9: the r, g, b normal maps
+  Image<std::uint8_t> render, shading;      ///< renderSize^2 RGB, sRGB
+  std::vector<int> wrinkleIds;              ///< indices into the oldest constellation
+  double expectedWrinkles = 0;              ///< the count model's mean m(a)
+  int fitRounds = 0;                        ///< attribute-fit rounds (weights raised per round)
+  double seconds = 0;
+};
+
+/// The whole progression.
+struct AgeProgressionResult {
+  double startAge = 0;
+  bool startAgeEstimated = false;
+  std::map<std::string, double> startAttributes;  ///< SVR predictions on the input face
+  std::vector<AgeFrame> frames;                   ///< in the order of the targets
+  std::vector<std::string> warnings;
+  int sampledWrinkles = 0;                        ///< size of the oldest constellation
+};
+
+/// Age progression with a loaded AgingModel (see the file comment).
+class AgeProgression {
+ public:
+  AgeProgression(const AgingModel& model, AgeProgressionOptions options) : model_(model), opt_(std::move(options)) {
+    opt_.validate();
+  }
+
+  /// Checks a face and target ages without doing the work (for all-or-nothing commands).
+  /// Returns the targets as they will be used (clamped under clampAges) and fills warnings.
+  std::vector<double> checkInputs(const TriangleMesh<double>& face, const std::vector<double>& targets,
+                                  std::vector<std::string>* warnings = nullptr) const {
+    const Eigen::Index nv = model_.numVertices();
+    if (face.vertices.rows() != nv)
+      throw InvalidArgument("face has " + std::to_string(face.vertices.rows()) + " vertices, the model's template has " +
+                            std::to_string(nv) + ": register the face onto the template first (morphage nicp)");
+    requireFinite(face.vertices, "face vertices");
+    if (targets.empty()) throw InvalidArgument("no target ages");
+    const AgingAttribute& age = model_.attribute("age");
+    std::vector<double> out;
+    for (double a : targets) {
+      if (!std::isfinite(a)) throw InvalidArgument("target age is not finite");
+      if (a < age.min || a > age.max) {
+        if (!opt_.clampAges)
+          throw InvalidArgument("target age " + fmt(a) + " is outside the model's training range [" + fmt(age.min) + ", " +
+                                fmt(age.max) + "] (--clamp-ages clamps with a warning)");
+        const double c = std::clamp(a, age.min, age.max);
+        if (warnings) warnings->push_back("target age " + fmt(a) + " clamped to " + fmt(c));
+        a = c;
+      }
+      out.push_back(a);
+    }
+    if (opt_.wrinkles && !model_.hasWrinkles) throw InvalidArgument("the model has no wrinkle model (use --no-wrinkles)");
+    return out;
+  }
+
+  /// Ages `face` (in the model's correspondence) with an optional texture in the template's UV
+  /// domain (8-bit, 1, 3 or 4 channels) from `startAge` (estimated when empty) to `targets`.
+  AgeProgressionResult run(const TriangleMesh<double>& face, const Image<std::uint8_t>* texture,
+                           std::optional<double> startAge, const std::vector<double>& targetsIn) const {
+    AgeProgressionResult res;
+    const std::vector<double> targets = checkInputs(face, targetsIn, &res.warnings);
+    const int S = opt_.mapSize;
+    const std::size_t nAges = targets.size(), stagesPerAge = 4;
+    const std::size_t totalStages = 2 + nAges * stagesPerAge;
+    std::size_t stage = 0;
+    const auto step = [&](const std::string& what) { reportProgress(opt_.progress, what, stage++, totalStages); };
+    step("prepare");
+
+    const Eigen::Index nv = model_.numVertices();
+    const Eigen::VectorXd x0 = flatten(face.vertices);
+    const Eigen::VectorXd alphaOrg = model_.shape.coefficients(x0);
+    for (const auto& a : model_.attributes) res.startAttributes[a.name] = predictShape(a, alphaOrg);
+    if (startAge) {
+      if (!std::isfinite(*startAge) || *startAge < 0 || *startAge > 150) throw InvalidArgument("start age must be in [0, 150]");
+      res.startAge = *startAge;
+    } else {
+      res.startAge = res.startAttributes.at("age");
+      res.startAgeEstimated = true;
+    }
+
+    // Texture at S x S (float sRGB in [0, 1]) and the colour model's coefficients.
+    Image<float> tex0 = baseTexture(texture, S);
+    Eigen::VectorXd betaOrg;
+    if (model_.hasColor) betaOrg = model_.color.coefficients(flattenImage(resample(tex0, model_.colorResolution)));
+
+    // Rasterise the template once.
+    GeometryMapOptions gmo;
+    gmo.barycentrics = true;
+    TriangleMesh<double> flat = model_.templateMesh;
+    const GeometryMap<float> gm = computeGeometryMap<float>(flat, S, S, gmo);
+    if (gm.coveredTexels == 0) throw InvalidArgument("the template's UVs cover no texel of a " + std::to_string(S) + "^2 map");
+
+    // Wrinkles for all ages at once (nested), then scaled from the wrinkle model's texture to S.
+    std::vector<std::vector<BezierBand<double>>> curves(nAges);
+    std::vector<double> strengths;
+    std::vector<int> counts(nAges, 0);
+    if (opt_.wrinkles) {
+      const WrinkleModel& wm = model_.wrinkles;
+      RejectionWrinkleSampler sampler(wm.occurrence, wm.maps, wm.count);
+      const double z = countQuantile(opt_.seed);
+      const auto prog = sampler.sampleNested(targets, opt_.seed, z);
+      res.sampledWrinkles = int(prog.oldest.wrinkles.size());
+      Random rng(opt_.seed ^ 0x9e3779b97f4a7c15ULL);
+      for (int k = 0; k < res.sampledWrinkles; ++k) strengths.push_back(std::max(0.0, 1.0 + opt_.sigma * rng.normal()));
+      const double sx = double(S) / wm.maps.width, sy = double(S) / wm.maps.height;
+      for (std::size_t i = 0; i < nAges; ++i) {
+        counts[i] = prog.counts[i];
+        for (const auto& c : prog.curves[i]) {
+          typename BezierBand<double>::Points cp = c.controlPoints();
+          for (auto& p : cp) p = Eigen::Vector2d(p.x() * sx, p.y() * sy);
+          curves[i].emplace_back(cp, c.width() * sx);
+        }
+      }
+    }
+    Image<float> detail = skinDetail(S);
+    step("wrinkles");
+
+    // The same camera for every age, framed on the input face.
+    Eigen::AlignedBox3d box;
+    for (Eigen::Index i = 0; i < nv; ++i) box.extend(Eigen::Vector3d(face.vertices.row(i).transpose()));
+    const int R = opt_.renderSize;
+    const Camera cam = Camera::lookAt(-model_.viewDirection, Eigen::Vector3d::Zero(), model_.viewUp, 25.0, R, R)
+                           .fitToBox(box, model_.viewDirection, 0.04);
+
+    const AgingAttribute& ageAttr = model_.attribute("age");
+    for (std::size_t i = 0; i < nAges; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const double a = targets[i];
+      AgeFrame fr;
+      fr.target = a;
+      const std::string tag = "age " + fmt(a);
+      step(tag + ": attribute fit");
+      // 1. shape
+      int rounds = 0;
+      const Eigen::VectorXd alpha = fitCoefficients(false, alphaOrg, a, rounds);
+      fr.fitRounds = rounds;
+      const Eigen::VectorXd x = x0 + model_.shape.instance(alpha) - model_.shape.instance(alphaOrg);
+      fr.mesh = model_.templateMesh;
+      fr.mesh.vertices = unflatten(x);
+      fr.mesh.normals.resize(0, 3);
+      fr.mesh.colors.resize(0, 3);
+      fr.mesh.textureFile.clear();
+      for (const auto& at : model_.attributes) fr.attributes[at.name] = predictShape(at, alpha);
+      fr.predicted = fr.attributes.at(ageAttr.name);
+      // 2. colour
+      Image<float> tex = tex0;
+      if (model_.hasColor) {
+        int cr = 0;
+        const Eigen::VectorXd beta = fitCoefficients(true, betaOrg, a, cr);
+        for (const auto& at : model_.attributes)
+          if (at.hasColorSvr) fr.colorAttributes[at.name] = double(at.colorSvr.predict(beta));
+        const Eigen::VectorXd dc = model_.color.instance(beta) - model_.color.instance(betaOrg);
+        const Image<float> delta = resample(unflattenImage(dc, model_.colorResolution), S);
+        float* T = tex.data();
+        const float* Dd = delta.data();
+        for (std::size_t k = 0; k < tex.size(); ++k) T[k] = std::clamp(T[k] + Dd[k], 0.0f, 1.0f);
+      }
+      // 3. wrinkles into the maps
+      step(tag + ": maps");
+      fr.expectedWrinkles = opt_.wrinkles ? model_.wrinkles.count.mean(a) : 0.0;
+      for (int k = 0; k < counts[i]; ++k) fr.wrinkleIds.push_back(k);
+      std::vector<double> str(strengths.begin(), strengths.begin() + counts[i]);
+      WrinkleLayers layers = model_.appearance.draw(curves[i], str, a, S);
+      model_.appearance.addDetail(layers.displacement, detail, a);
+      {
+        const float dark = float(model_.appearance.darkening);
+        float* T = tex.data();
+        const float* G = layers.groove.data();
+        for (std::size_t k = 0; k < std::size_t(S) * std::size_t(S); ++k)
+          for (int c = 0; c < 3; ++c) T[3 * k + std::size_t(c)] *= 1.0f - dark * G[k] * (c == 0 ? 0.85f : 1.0f);
+      }
+      fr.texture = toBytes(tex);
+      fr.displacement = layers.displacement;
+      fr.normals = displacedNormals(gm, fr.mesh, layers.displacement, S);
+      // 4. renders
+      step(tag + ": render");
+      renderFrame(fr, tex, cam);
+      fr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      res.frames.push_back(std::move(fr));
+    }
+    reportProgress(opt_.progress, "done", totalStages, totalStages);
+    return res;
+  }
+
+  /// z = Phi^-1(frac(0.5 + seed * 0.618...)): the count quantile of the face with this seed.
+  static double countQuantile(std::uint64_t seed) {
+    const double g = 0.6180339887498949;
+    const double u = std::fmod(0.5 + std::fmod(double(seed % 1000000007ULL) * g, 1.0), 1.0);
+    return inverseNormal(std::clamp(u, 1e-9, 1 - 1e-9));
+  }
+
+  /// Acklam's rational approximation of the standard normal quantile (|error| < 1.2e-9).
+  static double inverseNormal(double p) {
+    static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
+                               1.383577518672690e+02, -3.066479806614716e+01, 2.506628277459239e+00};
+    static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
+                               6.680131188771972e+01, -1.328068155288572e+01};
+    static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
+                               -2.549732539343734e+00, 4.374664141464968e+00, 2.938163982698783e+00};
+    static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00, 3.754408661907416e+00};
+    const double lo = 0.02425;
+    if (p < lo) {
+      const double q = std::sqrt(-2 * std::log(p));
+      return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+             ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+    }
+    if (p > 1 - lo) return -inverseNormal(1 - p);
+    const double q = p - 0.5, r = q * q;
+    return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+           (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+  }
+
+ private:
+  static std::string fmt(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return b;
+  }
+
+  double predictShape(const AgingAttribute& a, const Eigen::VectorXd& alpha) const {
+    return double(a.shapeSvr.predict(alpha));
+  }
+
+  /// The attribute fit of step 1 (shape) or 2 (colour), with the weight escalation.
+  Eigen::VectorXd fitCoefficients(bool color, const Eigen::VectorXd& org, double age, int& rounds) const {
+    const Eigen::Index k = org.size();
+    struct Term { const AgingAttribute* attr; bool svr; double start; };
+    std::vector<Term> terms;
+    for (const auto& at : model_.attributes) {
+      const bool svr = !opt_.linear && (!color || at.hasColorSvr);
+      if (color && !opt_.linear && !at.hasColorSvr) continue;  // no colour SVR for it: not modelled in colour
+      const double start = color ? (svr ? double(at.colorSvr.predict(org)) : double(at.colorLinear.predict(org)))
+                                 : (svr ? double(at.shapeSvr.predict(org)) : double(at.shapeLinear.predict(org)));
+      terms.push_back({&at, svr, start});
+    }
+    const auto value = [&](const Term& t, const Eigen::VectorXd& v) {
+      if (color) return t.svr ? double(t.attr->colorSvr.predict(v)) : double(t.attr->colorLinear.predict(v));
+      return t.svr ? double(t.attr->shapeSvr.predict(v)) : double(t.attr->shapeLinear.predict(v));
+    };
+    bool hasAge = false;
+    for (const auto& t : terms) hasAge = hasAge || t.attr->name == "age";
+    if (!hasAge) return org;  // nothing models age here (e.g. no colour SVR for age)
+    std::map<std::string, double> w;
+    for (const auto& t : terms) w[t.attr->name] = 1.0;
+    Eigen::VectorXd alpha = org;
+    for (rounds = 1; rounds <= 6; ++rounds) {
+      AttributeFitter f(k);
+      f.setIdentityWeight(opt_.identityWeight);
+      for (const auto& t : terms) {
+        if (t.svr) f.addAttribute(t.attr->name, color ? t.attr->colorSvr : t.attr->shapeSvr);
+        else f.addAttribute(t.attr->name, color ? t.attr->colorLinear : t.attr->shapeLinear);
+        const double unit = 0.01 * t.attr->range();  // residuals in percent of the range
+        const double target = t.attr->name == "age" ? age : t.start;
+        f.setTarget(t.attr->name, target, w[t.attr->name] / (unit * unit));
+      }
+      alpha = f.fit(org, &alpha).alpha;
+      bool ok = true;
+      for (const auto& t : terms) {
+        const double v = value(t, alpha);
+        const bool isAge = t.attr->name == "age";
+        const bool met = isAge ? std::abs(v - age) <= opt_.ageTolerance
+                               : std::abs(v - t.start) <= opt_.keepTolerance * t.attr->range();
+        if (!met) {
+          ok = false;
+          w[t.attr->name] *= 10;
+        }
+      }
+      if (ok) return alpha;
+    }
+    --rounds;
+    std::string msg = std::string(color ? "colour" : "shape") + " attribute fit for age " + fmt(age) + " did not converge:";
+    for (const auto& t : terms) msg += " " + t.attr->name + " " + fmt(value(t, alpha)) + " (wanted " + fmt(t.attr->name == "age" ? age : t.start) + ")";
+    throw NumericalError(msg);
+  }
+
+  static Eigen::VectorXd flatten(const PointMatrix<double>& V) {
+    Eigen::VectorXd x(V.size());
+    for (Eigen::Index i = 0; i < V.rows(); ++i)
+      for (int c = 0; c < 3; ++c) x(3 * i + c) = V(i, c);
+    return x;
+  }
+  static PointMatrix<double> unflatten(const Eigen::VectorXd& x) {
+    PointMatrix<double> V(x.size() / 3, 3);
+    for (Eigen::Index i = 0; i < V.rows(); ++i)
+      for (int c = 0; c < 3; ++c) V(i, c) = x(3 * i + c);
+    return V;
+  }
+  static Eigen::VectorXd flattenImage(const Image<float>& im) {
+    Eigen::VectorXd v(Eigen::Index(im.size()));
+    for (std::size_t k = 0; k < im.size(); ++k) v(Eigen::Index(k)) = im.data()[k];
+    return v;
+  }
+  static Image<float> unflattenImage(const Eigen::VectorXd& v, int R) {
+    Image<float> im{std::size_t(R), std::size_t(R), 3};
+    for (std::size_t k = 0; k < im.size(); ++k) im.data()[k] = float(v(Eigen::Index(k)));
+    return im;
+  }
+
+  /// Area-weighted resampling of a 3-channel image to N x N (box footprint when shrinking,
+  /// bilinear when enlarging).
+  static Image<float> resample(const Image<float>& in, int N) {
+    const std::size_t W = in.width(), H = in.height(), C = in.channels();
+    Image<float> out{std::size_t(N), std::size_t(N), C};
+    const double fx = double(W) / N, fy = double(H) / N;
+    parallel_for<int>(0, N, [&](int y) {
+      for (int x = 0; x < N; ++x) {
+        float* o = &out(std::size_t(x), std::size_t(y), 0);
+        if (fx > 1 || fy > 1) {
+          const int x0 = int(std::floor(x * fx)), x1 = std::max(x0 + 1, int(std::floor((x + 1) * fx)));
+          const int y0 = int(std::floor(y * fy)), y1 = std::max(y0 + 1, int(std::floor((y + 1) * fy)));
+          double acc[4] = {0, 0, 0, 0};
+          int n = 0;
+          for (int yy = y0; yy < std::min<int>(y1, int(H)); ++yy)
+            for (int xx = x0; xx < std::min<int>(x1, int(W)); ++xx, ++n)
+              for (std::size_t c = 0; c < C; ++c) acc[c] += in(std::size_t(xx), std::size_t(yy), c);
+          for (std::size_t c = 0; c < C; ++c) o[c] = float(acc[c] / std::max(n, 1));
+        } else {
+          const double sx = std::clamp((x + 0.5) * fx - 0.5, 0.0, double(W - 1)), sy = std::clamp((y + 0.5) * fy - 0.5, 0.0, double(H - 1));
+          const std::size_t ix = std::size_t(sx), iy = std::size_t(sy);
+          const std::size_t jx = std::min(ix + 1, W - 1), jy = std::min(iy + 1, H - 1);
+          const double tx = sx - double(ix), ty = sy - double(iy);
+          for (std::size_t c = 0; c < C; ++c)
+            o[c] = float((1 - ty) * ((1 - tx) * in(ix, iy, c) + tx * in(jx, iy, c)) + ty * ((1 - tx) * in(ix, jy, c) + tx * in(jx, jy, c)));
+        }
+      }
+    });
+    return out;
+  }
+
+  /// The input texture as S x S float RGB, or the colour model's mean, or a flat skin tone.
+  Image<float> baseTexture(const Image<std::uint8_t>* texture, int S) const {
+    if (texture && !texture->empty()) {
+      const std::size_t C = texture->channels();
+      if (C != 1 && C != 3 && C != 4) throw InvalidArgument("texture must have 1, 3 or 4 channels, got " + std::to_string(C));
+      Image<float> rgb(texture->width(), texture->height(), 3);
+      for (std::size_t y = 0; y < texture->height(); ++y)
+        for (std::size_t x = 0; x < texture->width(); ++x)
+          for (std::size_t c = 0; c < 3; ++c) rgb(x, y, c) = float((*texture)(x, y, C == 1 ? 0 : c)) / 255.0f;
+      return resample(rgb, S);
+    }
+    if (model_.hasColor) {
+      Image<float> m = unflattenImage(model_.color.mean(), model_.colorResolution);
+      Image<float> up = resample(m, S);
+      for (std::size_t k = 0; k < up.size(); ++k) up.data()[k] = std::clamp(up.data()[k], 0.0f, 1.0f);
+      return up;
+    }
+    Image<float> flat{std::size_t(S), std::size_t(S), 3};
+    const float tone[3] = {0.80f, 0.62f, 0.52f};
+    for (std::size_t k = 0; k < flat.size(); ++k) flat.data()[k] = tone[k % 3];
+    return flat;
+  }
+
+  /// Fine structure: the model's skin patch quilted to (at most) 1024^2, mirror-tiled to S,
+  /// normalised to zero mean and unit maximum deviation. Same for every age and seed-driven.
+  Image<float> skinDetail(int S) const {
+    if (model_.skinDetail.empty()) return {};
+    const std::size_t Q = std::size_t(std::min(S, 1024));
+    ImageQuiltingOptions qo;
+    qo.seed = opt_.seed + 1;
+    qo.patchSize = std::min<std::size_t>(32, std::max<std::size_t>(8, model_.skinDetail.width() / 4));
+    qo.overlap = std::max<std::size_t>(2, qo.patchSize / 4);
+    Image<float> patch(model_.skinDetail.width(), model_.skinDetail.height(), 1);
+    for (std::size_t k = 0; k < patch.size(); ++k) patch.data()[k] = float(model_.skinDetail.data()[k]);
+    const Image<float> q = imageQuilting(patch, Q, Q, qo);
+    double mean = 0;
+    for (std::size_t k = 0; k < q.size(); ++k) mean += q.data()[k];
+    mean /= double(q.size());
+    double dev = 1e-9;
+    for (std::size_t k = 0; k < q.size(); ++k) dev = std::max(dev, std::abs(q.data()[k] - mean));
+    Image<float> out{std::size_t(S), std::size_t(S), 1};
+    parallel_for<int>(0, S, [&](int y) {
+      std::size_t yy = std::size_t(y) % (2 * Q);
+      if (yy >= Q) yy = 2 * Q - 1 - yy;
+      for (int x = 0; x < S; ++x) {
+        std::size_t xx = std::size_t(x) % (2 * Q);
+        if (xx >= Q) xx = 2 * Q - 1 - xx;
+        out(std::size_t(x), std::size_t(y)) = float((q(xx, yy) - mean) / dev);
+      }
+    });
+    return out;
+  }
+
+  static Image<std::uint8_t> toBytes(const Image<float>& im) {
+    Image<std::uint8_t> out(im.width(), im.height(), im.channels());
+    for (std::size_t k = 0; k < im.size(); ++k)
+      out.data()[k] = std::uint8_t(std::lround(255.0f * std::clamp(im.data()[k], 0.0f, 1.0f)));
+    return out;
+  }
+
+  /// Normal maps (9 channels: r, g, b groups) of the aged positions displaced along the aged
+  /// normals, eq. 5.16; uncovered texels filled by push-pull.
+  static Image<float> displacedNormals(const GeometryMap<float>& gm, const TriangleMesh<double>& mesh,
+                                       const Image<float>& D, int S) {
+    const PointMatrix<double> N = vertexNormals(mesh);
+    const auto& F = mesh.faces;
+    Image<float> P{std::size_t(S), std::size_t(S), 9};
+    parallel_for<int>(0, S, [&](int y) {
+      for (int x = 0; x < S; ++x) {
+        const std::int32_t f = gm.triangleIds(std::size_t(x), std::size_t(y));
+        if (f < 0) continue;
+        Eigen::Vector3d p = Eigen::Vector3d::Zero(), n = Eigen::Vector3d::Zero();
+        for (int k = 0; k < 3; ++k) {
+          const double b = gm.barycentrics(std::size_t(x), std::size_t(y), std::size_t(k));
+          p += b * mesh.vertices.row(F(f, k)).transpose();
+          n += b * N.row(F(f, k)).transpose();
+        }
+        const double len = n.norm();
+        if (len > 0) n /= len;
+        for (int c = 0; c < 3; ++c) {
+          const Eigen::Vector3d q = p + double(D(std::size_t(x), std::size_t(y), std::size_t(c))) * n;
+          for (int j = 0; j < 3; ++j) P(std::size_t(x), std::size_t(y), std::size_t(3 * c + j)) = float(q(j));
+        }
+      }
+    });
+    MaskedMap<float> nm = normalMapFromGeometry(P, gm.mask);
+    pushPullFill(nm.values.view(), ImageView<const std::uint8_t>(nm.mask.view()));
+    // Renormalise what push-pull averaged.
+    for (std::size_t k = 0; k < std::size_t(S) * std::size_t(S) * 3; ++k) {
+      float* v = nm.values.data() + 3 * k;
+      const float l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+      if (l > 0) for (int j = 0; j < 3; ++j) v[j] /= l;
+      else { v[0] = 0; v[1] = 0; v[2] = 1; }
+    }
+    return nm.values;
+  }
+
+  void renderFrame(AgeFrame& fr, const Image<float>& tex, const Camera& cam) const {
+    const int S = opt_.mapSize;
+    // Linear albedo and the three normal maps as samplers.
+    std::vector<float> lin(tex.size());
+    for (std::size_t k = 0; k < tex.size(); ++k) lin[k] = srgbToLinear(tex.data()[k]);
+    const TextureSampler albedo(lin.data(), std::size_t(S), std::size_t(S), 3);
+    std::vector<TextureSampler> nmaps;
+    std::vector<float> ch(std::size_t(S) * std::size_t(S) * 3);
+    for (int c = 0; c < 3; ++c) {
+      for (std::size_t k = 0; k < std::size_t(S) * std::size_t(S); ++k)
+        for (int j = 0; j < 3; ++j) ch[3 * k + std::size_t(j)] = fr.normals.data()[9 * k + std::size_t(3 * c + j)];
+      nmaps.emplace_back(ch.data(), std::size_t(S), std::size_t(S), 3);
+    }
+    RenderSurface surf;
+    surf.uvs = fr.mesh.uvs;
+    for (const auto& n : nmaps) surf.normalMaps.push_back(&n);
+    RenderScene scene;
+    // Key light from the upper left (grazing enough to show grooves), a weak fill, ambient;
+    // directions relative to the view so any model orientation is lit alike.
+    const Eigen::Vector3d back = -model_.viewDirection, up = model_.viewUp.normalized();
+    const Eigen::Vector3d right = model_.viewDirection.cross(up).normalized();
+    scene.lights.push_back(Light::directional(-0.55 * right + 0.65 * up + 0.75 * back, 1.05f));
+    scene.lights.back().size = 3.0;
+    scene.lights.push_back(Light::directional(0.8 * right + 0.1 * up + 0.6 * back, 0.28f));
+    scene.lights.back().size = 8.0;
+    scene.ambient = Eigen::Vector3f(0.07f, 0.07f, 0.075f);
+    scene.background = Eigen::Vector3f(0.02f, 0.02f, 0.025f);
+    scene.material.specular = 0.10f;
+    scene.material.roughness = 0.35f;
+    SceneRenderOptions ro;
+    ro.shadows = ShadowMode::ShadowMap;
+    ro.supersample = 2;
+    const auto toSrgb = [](const Image<float>& c) {
+      Image<std::uint8_t> out(c.width(), c.height(), 3);
+      for (std::size_t k = 0; k < c.size(); ++k) out.data()[k] = std::uint8_t(std::lround(255.0f * linearToSrgb(c.data()[k])));
+      return out;
+    };
+    surf.texture = &albedo;
+    {
+      const SceneRenderer r(fr.mesh.vertices, fr.mesh.faces, surf, scene, ro);
+      fr.render = toSrgb(r.render(cam).color);
+    }
+    surf.texture = nullptr;
+    scene.material.albedo = Eigen::Vector3f(0.62f, 0.62f, 0.62f);
+    {
+      const SceneRenderer r(fr.mesh.vertices, fr.mesh.faces, surf, scene, ro);
+      fr.shading = toSrgb(r.render(cam).color);
+    }
+  }
+
+  const AgingModel& model_;
+  AgeProgressionOptions opt_;
+};
+
+}  // namespace morphage
