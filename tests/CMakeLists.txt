@@ -70,7 +70,7 @@ foreach(h IN LISTS public_headers)
   if(forwarder)
     continue()  # the 0.1 paths: tests/conformance/deprecated_paths.test.cpp compiles them
   endif()
-  if(h MATCHES "hdf5" AND NOT TARGET morphage::hdf5)
+  if((h MATCHES "hdf5" OR h MATCHES "^morphage/aging/") AND NOT TARGET morphage::hdf5)
     continue()
   endif()
   if(h MATCHES "matio|bfm2009" AND NOT TARGET morphage::matio)
@@ -109,6 +109,23 @@ foreach(src IN LISTS compile_fail_sources)
                    ${compile_fail_includes} ${src})
   set_tests_properties(compile_fail_${name} PROPERTIES PASS_REGULAR_EXPRESSION "${expect}")
 endforeach()
+
+# The progression page of `morphage age` in headless Chromium (tests/browser/README.md): a fixture
+# page from examples/cli/progression_page.hpp, driven by tests/browser/check_progression_page.js
+# through puppeteer-core. It FAILS (never skips) when node, Chromium or tests/browser/node_modules
+# is missing, saying to run scripts/install-deps.sh.
+add_executable(progression_page_fixture ${CMAKE_CURRENT_SOURCE_DIR}/browser/progression_page_fixture.cpp)
+target_link_libraries(progression_page_fixture PRIVATE morphage::morphage morphage_project_warnings)
+find_program(MORPHAGE_NODE_EXECUTABLE node)
+if(NOT MORPHAGE_NODE_EXECUTABLE)
+  set(MORPHAGE_NODE_EXECUTABLE node)  # looked up again when the test runs; the test says so if absent
+endif()
+add_test(NAME progression_page_browser
+         COMMAND sh -c "\"$1\" \"$2\" || exit 1; command -v \"$3\" >/dev/null 2>&1 || { echo \"progression_page_browser: FAIL: node not found; run scripts/install-deps.sh\" >&2; exit 1; }; exec \"$3\" \"$4\" \"$2\" 25,47.5,70"
+                 progression_page_browser $<TARGET_FILE:progression_page_fixture>
+                 ${CMAKE_CURRENT_BINARY_DIR}/tmp/progression_page.html ${MORPHAGE_NODE_EXECUTABLE}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/browser/check_progression_page.js)
+set_tests_properties(progression_page_browser PROPERTIES LABELS browser TIMEOUT 120)
 
 add_subdirectory(fuzz)  # libFuzzer targets; only with clang, excluded from `all`
 

@@ -1,0 +1,287 @@
+// AgeProgression end to end on a small population built here with known age and weight effects
+// (canonical face template): age reached by the SVR within tolerance, held attributes kept,
+// nested wrinkle sets, the count model's mean over seeds, determinism across thread counts,
+// renders that change where the face ages, and every bad input rejected before any work.
+#include <morphage/aging/age_progression.hpp>
+#include <morphage/aging/aging_model_builder.hpp>
+#include <morphage/synth/synthetic_curves.hpp>
+#include <morphage/wrinkle/io/labeled_curves_json.hpp>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "support/test_support.hpp"
+
+using namespace morphage;
+using namespace morphage_test;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// A population of `n` faces on the canonical face: identity = 3 smooth random fields, age sags
+/// the lower face and darkens/yellows the texture, weight inflates the cheeks.
+std::string agingPopulation(const std::string& name, int n) {
+  const std::string dir = tmpPath(name);
+  fs::remove_all(dir);
+  fs::create_directories(dir + "/meshes");
+  fs::create_directories(dir + "/textures");
+  const TriangleMesh<double> t = readOBJ<double>(dataPath("canonical_face.obj"));
+  writeOBJ(dir + "/template.obj", t);
+  Random rng(7);
+  std::ofstream csv(dir + "/attributes.csv");
+  csv << "id,age,weight\n";
+  JsonValue faces = JsonValue::array();
+  for (int i = 0; i < n; ++i) {
+    const double age = 20 + 65.0 * (i + 0.5) / n, weight = 50 + 60 * rng.uniform();
+    const double c[3] = {rng.normal(), rng.normal(), rng.normal()};
+    TriangleMesh<double> m = t;
+    const double ta = std::pow((age - 20) / 65.0, 1.2), tw = (weight - 50) / 60;
+    for (Eigen::Index v = 0; v < m.vertices.rows(); ++v) {
+      const Eigen::Vector3d p = t.vertices.row(v).transpose();
+      const double lower = std::exp(-std::pow((p.y() + 5) / 3.0, 2)) * std::min(1.0, std::abs(p.x()) / 4);
+      const double cheek = std::exp(-(std::pow(std::abs(p.x()) - 4.5, 2) + std::pow(p.y() + 1, 2)) / 6.0);
+      Eigen::Vector3d d(0.3 * c[0] * std::sin(p.y() / 3), 0.3 * c[1] * std::cos(p.x() / 4), 0.2 * c[2] * p.x() * p.y() / 40);
+      d.y() -= 0.8 * ta * lower;
+      d.z() += 0.6 * tw * cheek;
+      m.vertices.row(v) += d.transpose();
+    }
+    char id[16];
+    std::snprintf(id, sizeof id, "p%03d", i);
+    writeOBJ(dir + "/meshes/" + id + ".obj", m);
+    Image<std::uint8_t> tex(32, 32, 3);
+    for (std::size_t y = 0; y < 32; ++y)
+      for (std::size_t x = 0; x < 32; ++x) {
+        const double base[3] = {0.8 - 0.1 * ta, 0.62 - 0.08 * ta, 0.52 - 0.12 * ta};
+        for (std::size_t k = 0; k < 3; ++k)
+          tex(x, y, k) = std::uint8_t(std::lround(255 * std::clamp(base[k] + 0.03 * rng.normal() + 0.05 * double(y) / 32, 0.0, 1.0)));
+      }
+    writePNG(dir + "/textures/" + id + ".png", tex.view());
+    csv << id << "," << age << "," << weight << "\n";
+    JsonValue f = JsonValue::object();
+    f.set("id", id);
+    f.set("mesh", std::string("meshes/") + id + ".obj");
+    f.set("texture", std::string("textures/") + id + ".png");
+    faces.push_back(f);
+  }
+  SyntheticCurveGenerator::Options go;
+  go.width = go.height = 128;
+  writeLabeledCurves(dir + "/curves.json", SyntheticCurveGenerator(go).population(60, 20, 85, 3));
+  Image<std::uint8_t> skin(32, 32, 1);
+  for (std::size_t k = 0; k < skin.size(); ++k) skin.data()[k] = std::uint8_t(128 + 40 * std::sin(double(k) * 0.7));
+  writePNG(dir + "/skin.png", skin.view());
+  JsonValue pop = JsonValue::object();
+  pop.set("synthetic", true);
+  pop.set("generator", "tests/aging/age_progression.test.cpp");
+  pop.set("template", "template.obj");
+  pop.set("attributes", "attributes.csv");
+  pop.set("curves", "curves.json");
+  pop.set("skin_detail", "skin.png");
+  pop.set("faces", faces);
+  writeJsonFile(dir + "/population.json", pop);
+  return dir;
+}
+
+const AgingModel& agingTestModel() {
+  static const AgingModel model = [] {
+    const std::string pop = agingPopulation("aging_pop", 40);
+    AgingModelBuildOptions o;
+    o.colorResolution = 16;
+    o.wrinkleResolution = 128;
+    o.wrinkleAngles = 12;
+    o.wrinkleSigmaS = 4;
+    buildAgingModel(pop, tmpPath("aging_model"), o);
+    return AgingModel::load(tmpPath("aging_model"));
+  }();
+  return model;
+}
+
+AgeProgressionOptions agingSmallOptions() {
+  AgeProgressionOptions o;
+  o.mapSize = 128;
+  o.renderSize = 64;
+  o.seed = 5;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("buildAgingModel writes a loadable model directory", "[aging]") {
+  const AgingModel& m = agingTestModel();
+  CHECK(m.synthetic);
+  CHECK(m.numVertices() == 468);
+  CHECK(m.shape.numComponents() >= 3);
+  CHECK(m.hasColor);
+  CHECK(m.colorResolution == 16);
+  REQUIRE(m.hasWrinkles);
+  CHECK(m.wrinkles.maps.width == 128);
+  CHECK_FALSE(m.skinDetail.empty());
+  const AgingAttribute& age = m.attribute("age");
+  CHECK(age.min == Approx(20 + 65.0 * 0.5 / 40));
+  CHECK(age.max == Approx(20 + 65.0 * 39.5 / 40));
+  CHECK(age.hasColorSvr);
+  CHECK(m.findAttribute("weight"));
+  CHECK_FALSE(m.findAttribute("height"));
+  CHECK(m.appearance.depth > 0);
+  // The age SVR explains the training ages (the effect is strong and smooth).
+  const Eigen::MatrixXd C = readNpyMatrix<double>(tmpPath("aging_model/shape_coefficients.npy"));
+  const Eigen::MatrixXd Y = readNpyMatrix<double>(tmpPath("aging_model/attributes.npy"));
+  double err = 0;
+  for (Eigen::Index i = 0; i < C.rows(); ++i) err += std::abs(double(age.shapeSvr.predict(C.row(i).transpose())) - Y(i, 0));
+  CHECK(err / double(C.rows()) < 3.0);
+}
+
+TEST_CASE("AgeProgression reaches the target ages, keeps weight and nests the wrinkles", "[aging]") {
+  const AgingModel& m = agingTestModel();
+  const TriangleMesh<double> face = readOBJ<double>(tmpPath("aging_pop/meshes/p005.obj"));
+  const AgeProgression job(m, agingSmallOptions());
+  const std::vector<double> targets = {45, 60, 75};
+  const AgeProgressionResult r = job.run(face, nullptr, std::nullopt, targets);
+  REQUIRE(r.frames.size() == 3);
+  CHECK(r.startAgeEstimated);
+  const double wRange = m.attribute("weight").range();
+  for (std::size_t i = 0; i < 3; ++i) {
+    const AgeFrame& f = r.frames[i];
+    CHECK(f.target == targets[i]);
+    // "predicted" is the age SVR on the output shape: project it again, independently.
+    Eigen::VectorXd x(3 * face.vertices.rows());
+    for (Eigen::Index v = 0; v < face.vertices.rows(); ++v)
+      for (int c = 0; c < 3; ++c) x(3 * v + c) = f.mesh.vertices(v, c);
+    const Eigen::VectorXd a = m.shape.coefficients(x);
+    CHECK(double(m.attribute("age").shapeSvr.predict(a)) == Approx(f.predicted).margin(1e-6));
+    CHECK(std::abs(f.predicted - targets[i]) <= 0.3 + 1e-9);
+    CHECK(std::abs(double(m.attribute("weight").shapeSvr.predict(a)) - r.startAttributes.at("weight")) <= 0.005 * wRange + 1e-9);
+    CHECK(f.texture.width() == 128);
+    CHECK(f.displacement.channels() == 3);
+    CHECK(f.normals.channels() == 9);
+    CHECK(f.render.width() == 64);
+    CHECK(f.expectedWrinkles == Approx(m.wrinkles.count.mean(targets[i])));
+    if (i > 0) {
+      // Nested: every id of the younger age is present later; counts never decrease.
+      const auto& prev = r.frames[i - 1].wrinkleIds;
+      CHECK(f.wrinkleIds.size() >= prev.size());
+      for (int id : prev) CHECK(std::find(f.wrinkleIds.begin(), f.wrinkleIds.end(), id) != f.wrinkleIds.end());
+      // Successive renders differ.
+      long diff = 0;
+      for (std::size_t k = 0; k < f.render.size(); ++k) diff += std::abs(int(f.render.data()[k]) - int(r.frames[i - 1].render.data()[k]));
+      CHECK(diff > 0);
+    }
+  }
+  // The output keeps what the model cannot represent: output - input lies in the model's span.
+  const Eigen::Index n = face.vertices.rows();
+  Eigen::VectorXd d(3 * n);
+  for (Eigen::Index v = 0; v < n; ++v)
+    for (int c = 0; c < 3; ++c) d(3 * v + c) = r.frames[2].mesh.vertices(v, c) - face.vertices(v, c);
+  const Eigen::VectorXd inSpan = m.shape.basis() * (m.shape.basis().transpose() * d);
+  CHECK((d - inSpan).norm() <= 1e-8 * (1 + d.norm()));
+  CHECK(d.norm() > 0.1);  // and it moved
+}
+
+TEST_CASE("AgeProgression is deterministic for a seed at any thread count", "[aging]") {
+  const AgingModel& m = agingTestModel();
+  const TriangleMesh<double> face = readOBJ<double>(tmpPath("aging_pop/meshes/p010.obj"));
+  const Image<std::uint8_t> tex = readImage(tmpPath("aging_pop/textures/p010.png"));
+  const auto runWith = [&](int threads) {
+#if defined(_OPENMP)
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    const AgeProgression job(m, agingSmallOptions());
+    AgeProgressionResult r = job.run(face, &tex, 35.0, {50, 70});
+#if defined(_OPENMP)
+    omp_set_num_threads(before);
+#endif
+    return r;
+  };
+  const AgeProgressionResult a = runWith(1), b = runWith(2);
+  CHECK_FALSE(a.startAgeEstimated);
+  CHECK(a.startAge == 35.0);
+  for (std::size_t i = 0; i < 2; ++i) {
+    CHECK(a.frames[i].mesh.vertices == b.frames[i].mesh.vertices);
+    CHECK(std::equal(a.frames[i].texture.data(), a.frames[i].texture.data() + a.frames[i].texture.size(), b.frames[i].texture.data()));
+    CHECK(std::equal(a.frames[i].render.data(), a.frames[i].render.data() + a.frames[i].render.size(), b.frames[i].render.data()));
+    CHECK(std::equal(a.frames[i].shading.data(), a.frames[i].shading.data() + a.frames[i].shading.size(), b.frames[i].shading.data()));
+    CHECK(std::equal(a.frames[i].normals.data(), a.frames[i].normals.data() + a.frames[i].normals.size(), b.frames[i].normals.data()));
+    CHECK(a.frames[i].wrinkleIds == b.frames[i].wrinkleIds);
+  }
+  // Another seed draws other wrinkles.
+  AgeProgressionOptions o = agingSmallOptions();
+  o.seed = 6;
+  const AgeProgressionResult c = AgeProgression(m, o).run(face, &tex, 35.0, {50, 70});
+  bool same = c.frames[1].wrinkleIds.size() == a.frames[1].wrinkleIds.size();
+  for (std::size_t k = 0; same && k < c.frames[1].texture.size(); ++k) same = c.frames[1].texture.data()[k] == a.frames[1].texture.data()[k];
+  CHECK_FALSE(same);
+}
+
+TEST_CASE("AgeProgression: the mean wrinkle count over 50 seeds is the count model's mean", "[aging]") {
+  const AgingModel& m = agingTestModel();
+  const WrinkleModel& wm = m.wrinkles;
+  const RejectionWrinkleSampler sampler(wm.occurrence, wm.maps, wm.count);
+  const std::vector<double> ages = {50, 65, 80};
+  std::vector<double> sum(ages.size(), 0.0);
+  for (std::uint64_t seed = 100; seed < 150; ++seed) {
+    const auto p = sampler.sampleNested(ages, seed, AgeProgression::countQuantile(seed));
+    for (std::size_t i = 0; i < ages.size(); ++i) {
+      sum[i] += p.counts[i];
+      if (i) CHECK(p.counts[i] >= p.counts[i - 1]);
+    }
+  }
+  for (std::size_t i = 0; i < ages.size(); ++i) {
+    INFO("age " << ages[i] << ": mean count " << sum[i] / 50 << ", model " << wm.count.mean(ages[i]));
+    CHECK(std::abs(sum[i] / 50 - wm.count.mean(ages[i])) <= 0.05 * wm.count.mean(ages[i]));
+  }
+  // The quantiles of 50 consecutive seeds are spread over N(0, 1).
+  double mean = 0, var = 0;
+  for (std::uint64_t s = 0; s < 50; ++s) mean += AgeProgression::countQuantile(s) / 50;
+  for (std::uint64_t s = 0; s < 50; ++s) var += std::pow(AgeProgression::countQuantile(s) - mean, 2) / 49;
+  CHECK(std::abs(mean) < 0.05);
+  CHECK(var == Approx(1.0).margin(0.1));
+  CHECK(AgeProgression::inverseNormal(0.975) == Approx(1.959964).epsilon(1e-6));
+  CHECK(AgeProgression::inverseNormal(0.01) == Approx(-2.326348).epsilon(1e-6));
+}
+
+TEST_CASE("AgeProgression and AgingModel reject bad input by name", "[aging]") {
+  const AgingModel& m = agingTestModel();
+  TriangleMesh<double> face = readOBJ<double>(tmpPath("aging_pop/meshes/p001.obj"));
+  const AgeProgression job(m, agingSmallOptions());
+  TriangleMesh<double> small = face;
+  small.vertices.conservativeResize(100, 3);
+  CHECK_THROWS_WITH(job.checkInputs(small, {50}), Catch::Contains("100 vertices") && Catch::Contains("468"));
+  CHECK_THROWS_WITH(job.checkInputs(face, {95}), Catch::Contains("outside the model's training range"));
+  CHECK_THROWS_WITH(job.checkInputs(face, {}), Catch::Contains("no target ages"));
+  AgeProgressionOptions clamp = agingSmallOptions();
+  clamp.clampAges = true;
+  std::vector<std::string> warnings;
+  const auto used = AgeProgression(m, clamp).checkInputs(face, {95, 50}, &warnings);
+  CHECK(used[0] == Approx(m.attribute("age").max));
+  CHECK(used[1] == 50);
+  REQUIRE(warnings.size() == 1);
+  CHECK_THAT(warnings[0], Catch::Contains("clamped"));
+  AgeProgressionOptions bad = agingSmallOptions();
+  bad.mapSize = 4;
+  CHECK_THROWS_AS(AgeProgression(m, bad), InvalidArgument);
+  // A missing part is named.
+  const std::string copy = tmpPath("aging_model_broken");
+  fs::remove_all(copy);
+  fs::copy(tmpPath("aging_model"), copy, fs::copy_options::recursive);
+  fs::remove(copy + "/shape.h5");
+  CHECK_THROWS_WITH(AgingModel::load(copy), Catch::Contains("shape") && Catch::Contains("missing"));
+  fs::remove(copy + "/model.json");
+  CHECK_THROWS_WITH(AgingModel::load(copy), Catch::Contains("model.json"));
+  CHECK_THROWS_AS(AgingModel::load(tmpPath("no_such_model")), IOError);
+  // The builder names the mesh that does not match the template.
+  const std::string pop = agingPopulation("aging_pop_bad", 6);
+  TriangleMesh<double> cut = readOBJ<double>(pop + "/meshes/p002.obj");
+  cut.vertices.conservativeResize(400, 3);
+  cut.faces.resize(0, 3);
+  cut.uvs.resize(0, 2);
+  writeOBJ(pop + "/meshes/p002.obj", cut);
+  CHECK_THROWS_WITH(buildAgingModel(pop, tmpPath("aging_model_bad")), Catch::Contains("p002.obj") && Catch::Contains("400 vertices"));
+  CHECK_FALSE(fs::exists(tmpPath("aging_model_bad")));
+}
