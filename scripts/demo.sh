@@ -3,7 +3,8 @@
 # most end-to-end jobs the library can do on bundled data, writing pictures and reports to out/.
 #   scripts/demo.sh            everything
 #   scripts/demo.sh --no-deps  skip scripts/install-deps.sh (dependencies already present)
-# Runs `morphage info` on the committed real meshes, then every example program
+# Makes the synthetic demo aging model and runs `morphage age` with it (out/progression.png, the
+# README's picture), runs `morphage info` on the committed real meshes, then every example program
 # (build/release/bin/example_*) with out/ as its argument; examples that do not exist yet are
 # simply not run. A build or run failure is reported at the end and makes the exit status 1.
 set -uo pipefail
@@ -44,6 +45,25 @@ fi
 
 mkdir -p out/logs
 touch out/.demo-start
+
+say "the main job: morphage age on the SYNTHETIC demo model (scripts/make-demo-model.sh)"
+# A synthetic population around the canonical face (documented generators, not measured data),
+# the aging model built from it, and one held-out 30-year-old face aged to 45..75.
+if MORPHAGE="$bindir/morphage" bash scripts/make-demo-model.sh out/demo-model >out/logs/make-demo-model.log 2>&1; then
+  start=$(date +%s)
+  if "$bindir/morphage" age --model out/demo-model/model --face out/demo-model/population/demo_face.obj \
+       --texture out/demo-model/population/demo_face.png --age 30 --to 45,55,65,75 --seed 1 --size 1024 \
+       --out-dir out/age; then
+    cp out/age/progression.png out/progression.png
+    echo "-- out/progression.png, out/age/progression.html ($(( $(date +%s) - start )) s)"
+  else
+    failures+=("morphage age")
+  fi
+else
+  echo "FAILED (see out/logs/make-demo-model.log)"
+  tail -n 5 out/logs/make-demo-model.log | sed 's/^/     /'
+  failures+=("make-demo-model")
+fi
 say "morphage info on the committed real meshes"
 for f in tests/data/canonical_face.obj tests/data/cyberware/{josie,paul,rikk}.obj; do
   name=$(basename "$f" .obj)

@@ -36,7 +36,11 @@ TEST_CASE("WrinkleAppearance draws the closed-form groove", "[wrinkle][appearanc
   }
   CHECK(L.groove(64, 64) == Approx(std::min(1.0, 1.5 * f)).epsilon(1e-5));
   // The taper removes the ends; far texels are untouched.
-  CHECK(L.displacement(20, 64, 1) == Approx(0.0).margin(1e-6));
+  CHECK(L.displacement(19, 64, 1) == Approx(0.0).margin(1e-9));  // before the start: taper 0
+  {  // inside the first quarter: the smoothstep taper of the arc-length fraction
+    const double e = ((30.5 - 20) / 88) / 0.25, taper = e * e * (3 - 2 * e);
+    CHECK(L.displacement(30, 64, 1) == Approx(L.displacement(64, 64, 1) * taper).epsilon(1e-4));
+  }
   CHECK(L.displacement(64, 100, 1) == 0.0f);
   CHECK(L.displacement(5, 5, 0) == 0.0f);
   // Where two grooves cross, the deeper wins (min), not the sum.

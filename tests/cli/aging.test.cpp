@@ -1,0 +1,144 @@
+// `morphage aging build-model` and `morphage age` driven as users do: a small synthetic population
+// from scripts/tools/make_population.py, the outputs and report fields of the issue, the SVR age of
+// the output shape, nested wrinkle ids, byte-identical outputs at 1 and 2 threads, the page in
+// headless Chromium, and bad input refused before anything is written.
+#include <morphage/io/json.hpp>
+#include <morphage/io/npy.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "support/test_support.hpp"
+
+using morphage_test::cli;
+using morphage_test::python;
+using morphage_test::run;
+using morphage_test::tmpPath;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string agingCliRead(const std::string& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Population (12 faces, 128^2 textures) and model, made once for the file.
+const std::string& agingCliModel() {
+  static const std::string model = [] {
+    const std::string pop = tmpPath("cli_aging_pop"), out = tmpPath("cli_aging_model");
+    const std::string gen = std::string(MORPHAGE_SOURCE_DIR) + "/scripts/tools/make_population.py";
+    REQUIRE(run("\"" + python() + "\" " + gen + " --out " + pop + " --faces 16 --seed 4 --texture-size 128 --quiet --morphage " + cli()) == 0);
+    REQUIRE(run(cli() + " -q aging build-model --population " + pop + " --out-dir " + out + " --color-resolution 32") == 0);
+    return out;
+  }();
+  return model;
+}
+
+std::string agingCliAge(const std::string& out, const std::string& extra) {
+  const std::string pop = tmpPath("cli_aging_pop");
+  return cli() + " -q age --model " + agingCliModel() + " --face " + pop + "/demo_face.obj --texture " + pop +
+         "/demo_face.png --size 128 --render-size 96 --seed 3 --out-dir " + out + " " + extra;
+}
+
+}  // namespace
+
+TEST_CASE("morphage age writes every output and a truthful report", "[aging][cli]") {
+  if (!morphage_test::havePeer("python:scipy")) return;
+  const std::string out = tmpPath("cli_aging_out");
+  fs::remove_all(out);
+  REQUIRE(run(agingCliAge(out, "--to 45,60,75")) == 0);
+  for (const char* a : {"45", "60", "75"}) {
+    const std::string p = out + "/age_" + a;
+    for (const std::string s : {".obj", "_texture.png", "_displacement.npy", "_normals_r.png", "_normals_g.png", "_normals_b.png",
+                                "_render.png", "_shading.png"})
+      CHECK(fs::exists(p + s));
+  }
+  CHECK(fs::exists(out + "/progression.png"));
+  CHECK(fs::exists(out + "/progression.html"));
+  const morphage::JsonValue rep = morphage::readJsonFile(out + "/report.json");
+  CHECK(rep.at("seed").asInt() == 3);
+  CHECK(rep.at("start_age").asDouble() > 0);
+  CHECK(rep.at("synthetic_model").asBool());
+  const morphage::JsonValue& ages = rep.at("ages");
+  REQUIRE(ages.size() == 3);
+  std::vector<int> prev;
+  const double targets[3] = {45, 60, 75};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const morphage::JsonValue& a = ages.at(i);
+    CHECK(a.at("target").asDouble() == targets[i]);
+    CHECK(std::abs(a.at("predicted").asDouble() - targets[i]) <= 1.0);
+    CHECK(a.at("expected_wrinkles").asDouble() > 0);
+    CHECK(a.at("seconds").asDouble() > 0);
+    const std::vector<int> ids = a.at("wrinkle_ids").asInts();
+    CHECK(ids.size() >= prev.size());
+    for (int id : prev) CHECK(std::find(ids.begin(), ids.end(), id) != ids.end());
+    prev = ids;
+  }
+  // The age SVR of the model, run by the other commands on the output mesh, gives "predicted".
+  const std::string S = out + "/stack.npy", X = out + "/alpha.npy", P = out + "/pred.npy";
+  REQUIRE(run(cli() + " -q mesh stack --meshes " + out + "/age_75.obj --out " + S) == 0);
+  REQUIRE(run(cli() + " -q pca project --model " + agingCliModel() + "/shape.h5 --group shape --samples " + S + " --out " + X) == 0);
+  REQUIRE(run(cli() + " -q svr predict --model " + agingCliModel() + "/svr/shape_age.model --x " + X + " --out " + P) == 0);
+  const Eigen::VectorXd pred = morphage::readNpyVector<double>(P);
+  REQUIRE(pred.size() == 1);
+  CHECK(pred(0) == Approx(ages.at(2).at("predicted").asDouble()).margin(1e-6));
+  fs::remove(S);
+  fs::remove(X);
+  fs::remove(P);
+  // The page works in a browser: slider and toggle switch the picture.
+  const std::string checker = std::string(MORPHAGE_SOURCE_DIR) + "/tests/browser/check_progression_page.js";
+  if (fs::exists(std::string(MORPHAGE_SOURCE_DIR) + "/tests/browser/node_modules") && run("command -v node >/dev/null") == 0)
+    CHECK(run("node " + checker + " " + out + "/progression.html 45,60,75 >/dev/null") == 0);
+  else
+    FAIL("node or tests/browser/node_modules missing: run scripts/install-deps.sh");
+}
+
+TEST_CASE("morphage age is byte-identical at 1 and 2 threads", "[aging][cli]") {
+  if (!morphage_test::havePeer("python:scipy")) return;
+  const std::string o1 = tmpPath("cli_aging_t1"), o2 = tmpPath("cli_aging_t2");
+  fs::remove_all(o1);
+  fs::remove_all(o2);
+  REQUIRE(run("OMP_NUM_THREADS=1 " + agingCliAge(o1, "--to 50,70")) == 0);
+  REQUIRE(run("OMP_NUM_THREADS=2 " + agingCliAge(o2, "--to 50,70")) == 0);
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(o1)) {
+    const std::string name = e.path().filename().string();
+    if (name == "report.json") continue;  // holds timings
+    ++files;
+    INFO(name);
+    CHECK(agingCliRead(e.path().string()) == agingCliRead(o2 + "/" + name));
+  }
+  CHECK(files == 2 * 8 + 2);
+}
+
+TEST_CASE("morphage age refuses bad input before writing anything", "[aging][cli]") {
+  if (!morphage_test::havePeer("python:scipy")) return;
+  const std::string out = tmpPath("cli_aging_bad"), log = tmpPath("cli_aging_bad.log");
+  const std::string model = agingCliModel();
+  fs::remove_all(out);
+  // A face that is not in the model's correspondence.
+  CHECK(run(cli() + " age --model " + model + " --face " + morphage_test::dataPath("canonical_face.obj") + " --to 50 --out-dir " + out +
+            " 2>" + log) != 0);
+  CHECK_THAT(agingCliRead(log), Catch::Contains("468 vertices") && Catch::Contains("template"));
+  CHECK_FALSE(fs::exists(out));
+  // An age outside the training range; --clamp-ages turns it into a warning.
+  CHECK(run(agingCliAge(out, "--to 50,130") + " 2>" + log) != 0);
+  CHECK_THAT(agingCliRead(log), Catch::Contains("130") && Catch::Contains("training range"));
+  CHECK_FALSE(fs::exists(out));
+  // A missing model part is named.
+  const std::string broken = tmpPath("cli_aging_model_broken");
+  fs::remove_all(broken);
+  fs::copy(model, broken, fs::copy_options::recursive);
+  fs::remove_all(broken + "/wrinkles");
+  CHECK(run(cli() + " age --model " + broken + " --face " + tmpPath("cli_aging_pop") + "/demo_face.obj --to 50 --out-dir " + out + " 2>" + log) != 0);
+  CHECK_THAT(agingCliRead(log), Catch::Contains("wrinkles") && Catch::Contains("missing"));
+  CHECK_FALSE(fs::exists(out));
+  // Bad target list.
+  CHECK(run(agingCliAge(out, "--to 50,,60") + " 2>" + log) != 0);
+  CHECK_THAT(agingCliRead(log), Catch::Contains("--to"));
+  CHECK_FALSE(fs::exists(out));
+}
