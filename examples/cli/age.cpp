@@ -12,12 +12,15 @@
 #include <morphage/aging/aging_model_builder.hpp>
 #endif
 #include <morphage/core/atomic_file.hpp>
+#include <morphage/core/parallel_for.hpp>
 #include <morphage/io/npy.hpp>
 #include <morphage/io/obj.hpp>
 #include <morphage/io/png_encoder.hpp>
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <functional>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -98,8 +101,10 @@ void runAge(const AgeArgs& a) {
   job.checkInputs(face, requested, &warnings);
   for (const auto& w : warnings) std::fprintf(stderr, "age: warning: %s\n", w.c_str());
 
+  const auto t0 = std::chrono::steady_clock::now();
   const morphage::AgeProgressionResult res = job.run(face, texture.empty() ? nullptr : &texture, a.age, requested);
   bar.finish();
+  const double computeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   morphage::AtomicFileSet out;
   const std::string dir = a.outDir + "/";
@@ -120,25 +125,28 @@ void runAge(const AgeArgs& a) {
   for (const auto& kv : res.startAttributes) rep["start_attributes"][kv.first] = kv.second;
   std::vector<const morphage::Image<std::uint8_t>*> tiles;
   std::vector<std::string> captions;
-  std::vector<ProgressionFrame> frames;
+  // Every file's bytes are made in parallel (PNG deflate dominates), then added in order.
+  std::vector<std::pair<std::string, std::function<std::string()>>> jobs;
+  std::vector<std::size_t> renderJob;  // index of each frame's render job (its shading job follows)
   for (const morphage::AgeFrame& f : res.frames) {
     const std::string p = dir + "age_" + ageName(f.target);
-    morphage::TriangleMesh<double> mesh = f.mesh;
-    out.addBytes(p + ".obj", morphage::encodeOBJ(mesh));
-    out.addBytes(p + "_texture.png", morphage::encodePNG(f.texture.view()));
-    out.addBytes(p + "_displacement.npy", morphage::encodeNpy(f.displacement.data(), {f.displacement.height(), f.displacement.width(), 3}));
+    jobs.emplace_back(p + ".obj", [&f] { return morphage::encodeOBJ(f.mesh); });
+    jobs.emplace_back(p + "_texture.png", [&f] { return morphage::encodePNG(f.texture.view()); });
+    jobs.emplace_back(p + "_displacement.npy", [&f] {
+      return morphage::encodeNpy(f.displacement.data(), {f.displacement.height(), f.displacement.width(), 3});
+    });
     const char* ch = "rgb";
-    for (int c = 0; c < 3; ++c) {
-      morphage::Image<std::uint8_t> n(f.normals.width(), f.normals.height(), 3);
-      for (std::size_t k = 0; k < n.width() * n.height(); ++k)
-        for (int j = 0; j < 3; ++j)
-          n.data()[3 * k + std::size_t(j)] = std::uint8_t(std::lround(127.5f * (f.normals.data()[9 * k + std::size_t(3 * c + j)] + 1.0f)));
-      out.addBytes(p + "_normals_" + std::string(1, ch[c]) + ".png", morphage::encodePNG(n.view()));
-    }
-    const std::string renderPng = morphage::encodePNG(f.render.view()), shadingPng = morphage::encodePNG(f.shading.view());
-    out.addBytes(p + "_render.png", renderPng);
-    out.addBytes(p + "_shading.png", shadingPng);
-    frames.push_back({f.target, renderPng, shadingPng});
+    for (int c = 0; c < 3; ++c)
+      jobs.emplace_back(p + "_normals_" + std::string(1, ch[c]) + ".png", [&f, c] {
+        morphage::Image<std::uint8_t> n(f.normals.width(), f.normals.height(), 3);
+        for (std::size_t k = 0; k < n.width() * n.height(); ++k)
+          for (int j = 0; j < 3; ++j)
+            n.data()[3 * k + std::size_t(j)] = std::uint8_t(std::lround(127.5f * (f.normals.data()[9 * k + std::size_t(3 * c + j)] + 1.0f)));
+        return morphage::encodePNG(n.view());
+      });
+    renderJob.push_back(jobs.size());
+    jobs.emplace_back(p + "_render.png", [&f] { return morphage::encodePNG(f.render.view()); });
+    jobs.emplace_back(p + "_shading.png", [&f] { return morphage::encodePNG(f.shading.view()); });
     tiles.push_back(&f.render);
     captions.push_back("age " + ageName(f.target));
     nlohmann::json j;
@@ -149,16 +157,25 @@ void runAge(const AgeArgs& a) {
     j["expected_wrinkles"] = f.expectedWrinkles;
     j["seconds"] = f.seconds;
     j["fit_rounds"] = f.fitRounds;
+    for (const auto& kv : f.stageSeconds) j["stage_seconds"][kv.first] = kv.second;
     for (const auto& kv : f.attributes) j["attributes"][kv.first] = kv.second;
     for (const auto& kv : f.colorAttributes) j["color_attributes"][kv.first] = kv.second;
     rep["ages"].push_back(j);
   }
+  std::vector<std::string> bytes(jobs.size());
+  morphage::parallel_for<std::size_t>(0, jobs.size(), [&](std::size_t i) { bytes[i] = jobs[i].second(); });
+  std::vector<ProgressionFrame> frames;
+  for (std::size_t i = 0; i < res.frames.size(); ++i)
+    frames.push_back({res.frames[i].target, bytes[renderJob[i]], bytes[renderJob[i] + 1]});
+  for (std::size_t i = 0; i < jobs.size(); ++i) out.addBytes(jobs[i].first, std::move(bytes[i]));
   const std::string footer = model.synthetic ? "synthetic model - not measured data" : "";
   const morphage::Image<std::uint8_t> sheet = contactSheet(tiles, captions, std::min(512, a.renderSize), footer);
   out.addBytes(dir + "progression.png", morphage::encodePNG(sheet.view()));
   out.addBytes(dir + "progression.html",
                progressionHtml(frames, "morphage age progression: " + std::filesystem::path(a.face).filename().string(),
                                model.synthetic ? "Synthetic aging model (generated faces, not measured data)." : "Aging model: " + a.model));
+  rep["compute_seconds"] = computeSeconds;
+  rep["encode_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - computeSeconds;
   out.addBytes(dir + "report.json", rep.dump(2) + "\n");
   makeDirectory(a.outDir);
   out.commit();

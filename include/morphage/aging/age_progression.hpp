@@ -24,8 +24,8 @@
 ///  4. maps: the template is rasterised once into an S x S texture (triangle ids,
 ///     barycentrics); the aged positions and normals are interpolated per age, the
 ///     displacement D_c (wrinkle/wrinkle_appearance.hpp) applied along the normal and the
-///     normal map of each displaced geometry map computed by eq. 5.16; uncovered texels are
-///     filled by push-pull so texture filtering at seams sees no zeros.
+///     normal map of each displaced geometry map computed by eq. 5.16; texels without a normal
+///     take their nearest defined texel's, so texture filtering at seams sees no zeros.
 /// Deterministic for a seed at any thread count.
 #pragma once
 
@@ -51,7 +51,6 @@
 #include "morphage/geometry/normals.hpp"
 #include "morphage/image/image.hpp"
 #include "morphage/image/image_quilting.hpp"
-#include "morphage/image/push_pull.hpp"
 #include "morphage/render/camera.hpp"
 #include "morphage/render/scene_renderer.hpp"
 #include "morphage/render/texture_sampler.hpp"
@@ -99,6 +98,7 @@ struct AgeFrame {
   double expectedWrinkles = 0;              ///< the count model's mean m(a)
   int fitRounds = 0;                        ///< attribute-fit rounds (weights raised per round)
   double seconds = 0;
+  std::map<std::string, double> stageSeconds;  ///< fit, colour, wrinkles, normals, render
 };
 
 /// The whole progression.
@@ -182,6 +182,7 @@ class AgeProgression {
     TriangleMesh<double> flat = model_.templateMesh;
     const GeometryMap<float> gm = computeGeometryMap<float>(flat, S, S, gmo);
     if (gm.coveredTexels == 0) throw InvalidArgument("the template's UVs cover no texel of a " + std::to_string(S) + "^2 map");
+    const std::vector<std::int32_t> fill = nearestDefined(gm.mask);
 
     // Wrinkles for all ages at once (nested), then scaled from the wrinkle model's texture to S.
     std::vector<std::vector<BezierBand<double>>> curves(nAges);
@@ -220,6 +221,12 @@ class AgeProgression {
       const auto t0 = std::chrono::steady_clock::now();
       const double a = targets[i];
       AgeFrame fr;
+      auto lap = t0;
+      const auto stageDone = [&](const char* name) {
+        const auto now = std::chrono::steady_clock::now();
+        fr.stageSeconds[name] = std::chrono::duration<double>(now - lap).count();
+        lap = now;
+      };
       fr.target = a;
       const std::string tag = "age " + fmt(a);
       step(tag + ": attribute fit");
@@ -235,6 +242,7 @@ class AgeProgression {
       fr.mesh.textureFile.clear();
       for (const auto& at : model_.attributes) fr.attributes[at.name] = predictShape(at, alpha);
       fr.predicted = fr.attributes.at(ageAttr.name);
+      stageDone("shape");
       // 2. colour
       Image<float> tex = tex0;
       if (model_.hasColor) {
@@ -248,6 +256,7 @@ class AgeProgression {
         const float* Dd = delta.data();
         for (std::size_t k = 0; k < tex.size(); ++k) T[k] = std::clamp(T[k] + Dd[k], 0.0f, 1.0f);
       }
+      stageDone("colour");
       // 3. wrinkles into the maps
       step(tag + ": maps");
       fr.expectedWrinkles = opt_.wrinkles ? model_.wrinkles.count.mean(a) : 0.0;
@@ -264,10 +273,13 @@ class AgeProgression {
       }
       fr.texture = toBytes(tex);
       fr.displacement = layers.displacement;
-      fr.normals = displacedNormals(gm, fr.mesh, layers.displacement, S);
+      stageDone("wrinkles");
+      fr.normals = displacedNormals(gm, fill, fr.mesh, layers.displacement, S);
+      stageDone("normals");
       // 4. renders
       step(tag + ": render");
       renderFrame(fr, tex, cam);
+      stageDone("render");
       fr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       res.frames.push_back(std::move(fr));
     }
@@ -443,11 +455,11 @@ class AgeProgression {
     return flat;
   }
 
-  /// Fine structure: the model's skin patch quilted to (at most) 1024^2, mirror-tiled to S,
+  /// Fine structure: the model's skin patch quilted to (at most) 256^2, mirror-tiled to S,
   /// normalised to zero mean and unit maximum deviation. Same for every age and seed-driven.
   Image<float> skinDetail(int S) const {
     if (model_.skinDetail.empty()) return {};
-    const std::size_t Q = std::size_t(std::min(S, 1024));
+    const std::size_t Q = std::size_t(std::min(S, 256));
     ImageQuiltingOptions qo;
     qo.seed = opt_.seed + 1;
     qo.patchSize = std::min<std::size_t>(32, std::max<std::size_t>(8, model_.skinDetail.width() / 4));
@@ -480,13 +492,41 @@ class AgeProgression {
     return out;
   }
 
+  /// For every texel the nearest (4-neighbour flood order) texel with mask != 0, itself where
+  /// set, -1 when the mask is empty. Deterministic: a breadth-first sweep in texel order.
+  static std::vector<std::int32_t> nearestDefined(const Image<std::uint8_t>& mask) {
+    const std::size_t W = mask.width(), H = mask.height(), n = W * H;
+    std::vector<std::int32_t> src(n, -1);
+    std::vector<std::int32_t> queue;
+    queue.reserve(n);
+    for (std::size_t t = 0; t < n; ++t)
+      if (mask.data()[t]) {
+        src[t] = std::int32_t(t);
+        queue.push_back(std::int32_t(t));
+      }
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const std::size_t t = std::size_t(queue[q]), x = t % W, y = t / W;
+      const std::size_t nb[4] = {x > 0 ? t - 1 : n, x + 1 < W ? t + 1 : n, y > 0 ? t - W : n, y + 1 < H ? t + W : n};
+      for (std::size_t u : nb)
+        if (u < n && src[u] < 0) {
+          src[u] = src[t];
+          queue.push_back(std::int32_t(u));
+        }
+    }
+    return src;
+  }
+
   /// Normal maps (9 channels: r, g, b groups) of the aged positions displaced along the aged
-  /// normals, eq. 5.16; uncovered texels filled by push-pull.
-  static Image<float> displacedNormals(const GeometryMap<float>& gm, const TriangleMesh<double>& mesh,
-                                       const Image<float>& D, int S) {
+  /// normals, eq. 5.16. Texels without a normal take their nearest defined texel's (`fill`,
+  /// from nearestDefined of the geometry map's mask), else the interpolated vertex normal, so
+  /// filtering across UV seams never meets zeros.
+  static Image<float> displacedNormals(const GeometryMap<float>& gm, const std::vector<std::int32_t>& fill,
+                                       const TriangleMesh<double>& mesh, const Image<float>& D, int S) {
     const PointMatrix<double> N = vertexNormals(mesh);
     const auto& F = mesh.faces;
+    const std::size_t SS = std::size_t(S) * std::size_t(S);
     Image<float> P{std::size_t(S), std::size_t(S), 9};
+    Image<float> base{std::size_t(S), std::size_t(S), 3};
     parallel_for<int>(0, S, [&](int y) {
       for (int x = 0; x < S; ++x) {
         const std::int32_t f = gm.triangleIds(std::size_t(x), std::size_t(y));
@@ -499,6 +539,7 @@ class AgeProgression {
         }
         const double len = n.norm();
         if (len > 0) n /= len;
+        for (int j = 0; j < 3; ++j) base(std::size_t(x), std::size_t(y), std::size_t(j)) = float(n(j));
         for (int c = 0; c < 3; ++c) {
           const Eigen::Vector3d q = p + double(D(std::size_t(x), std::size_t(y), std::size_t(c))) * n;
           for (int j = 0; j < 3; ++j) P(std::size_t(x), std::size_t(y), std::size_t(3 * c + j)) = float(q(j));
@@ -506,15 +547,26 @@ class AgeProgression {
       }
     });
     MaskedMap<float> nm = normalMapFromGeometry(P, gm.mask);
-    pushPullFill(nm.values.view(), ImageView<const std::uint8_t>(nm.mask.view()));
-    // Renormalise what push-pull averaged.
-    for (std::size_t k = 0; k < std::size_t(S) * std::size_t(S) * 3; ++k) {
-      float* v = nm.values.data() + 3 * k;
-      const float l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-      if (l > 0) for (int j = 0; j < 3; ++j) v[j] /= l;
-      else { v[0] = 0; v[1] = 0; v[2] = 1; }
-    }
-    return nm.values;
+    float* V = nm.values.data();
+    const std::uint8_t* M = nm.mask.data();
+    parallel_for<std::size_t>(0, SS, [&](std::size_t t) {
+      if (M[t]) return;
+      const std::int32_t s = fill[t];
+      for (int c = 0; c < 3; ++c) {
+        float* v = V + 9 * t + 3 * std::size_t(c);
+        if (s >= 0 && M[std::size_t(s)]) {
+          for (int j = 0; j < 3; ++j) v[j] = V[9 * std::size_t(s) + 3 * std::size_t(c) + std::size_t(j)];
+        } else {
+          const std::size_t b = 3 * (s >= 0 ? std::size_t(s) : t);
+          const float* n = base.data() + b;
+          const bool ok = n[0] != 0 || n[1] != 0 || n[2] != 0;
+          v[0] = ok ? n[0] : 0.0f;
+          v[1] = ok ? n[1] : 0.0f;
+          v[2] = ok ? n[2] : 1.0f;
+        }
+      }
+    }, std::size_t(4096));
+    return std::move(nm.values);
   }
 
   void renderFrame(AgeFrame& fr, const Image<float>& tex, const Camera& cam) const {
@@ -548,7 +600,7 @@ class AgeProgression {
     scene.material.roughness = 0.35f;
     SceneRenderOptions ro;
     ro.shadows = ShadowMode::ShadowMap;
-    ro.supersample = 2;
+    ro.supersample = 2;  // smooth silhouettes; about 0.5 s of the per-age time at 1024^2
     const auto toSrgb = [](const Image<float>& c) {
       Image<std::uint8_t> out(c.width(), c.height(), 3);
       for (std::size_t k = 0; k < c.size(); ++k) out.data()[k] = std::uint8_t(std::lround(255.0f * linearToSrgb(c.data()[k])));
