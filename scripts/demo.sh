@@ -52,7 +52,7 @@ say "the main job: morphage age on the SYNTHETIC demo model (scripts/make-demo-m
 if MORPHAGE="$bindir/morphage" bash scripts/make-demo-model.sh out/demo-model >out/logs/make-demo-model.log 2>&1; then
   start=$(date +%s)
   if "$bindir/morphage" age --model out/demo-model/model --face out/demo-model/population/demo_face.obj \
-       --texture out/demo-model/population/demo_face.png --age 30 --to 45,55,65,75 --seed 1 --size 1024 \
+       --texture out/demo-model/population/demo_face.png --age 30 --to 45,55,65,75 --seed 0 --size 1024 \
        --out-dir out/age; then
     cp out/age/progression.png out/progression.png
     echo "-- out/progression.png, out/age/progression.html ($(( $(date +%s) - start )) s)"

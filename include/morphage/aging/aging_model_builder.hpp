@@ -255,7 +255,7 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
   for (Eigen::Index v = 0; v < nv; ++v) box.extend(Eigen::Vector3d(tmpl.vertices.row(v).transpose()));
   WrinkleAppearance app;
   const double diag = box.diagonal().norm();
-  app.depth = 0.004 * diag;
+  app.depth = 0.006 * diag;
   app.detailDepth = 0.06 * app.depth;
 
   reportProgress(opt.progress, "write", 5, steps);

@@ -40,7 +40,7 @@ struct WrinkleLayers {
 /// Parameters of the parametric wrinkle cross-section and of the fine structure.
 struct WrinkleAppearance {
   double depth = 0.05;            ///< groove depth (model units) at intensity 1 and strength 1
-  double widthFraction = 0.0035;  ///< groove sigma as a fraction of the texture width
+  double widthFraction = 0.0045;  ///< groove sigma as a fraction of the texture width
   double channelWidth[3] = {1.25, 1.0, 0.9};  ///< k_r, k_g, k_b
   double onsetAge = 25, referenceAge = 70, maxIntensity = 1.4;
   double darkening = 0.12;        ///< fraction of the albedo a full groove takes away
