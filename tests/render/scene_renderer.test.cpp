@@ -298,6 +298,51 @@ TEST_CASE("SceneRenderer: per-channel normal maps shade channel c with map c", "
   CHECK(maxBetween > 0.05);  // the maps really differ in the picture
 }
 
+TEST_CASE("SceneRenderer::setAlbedo switches texture and material without rebuilding", "[render][scene][albedo]") {
+  const SceneSphereMesh m = sceneIcosphere(3);
+  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> uv(m.V.rows(), 2);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) uv.row(i) << 0.5 + 0.5 * m.V(i, 0), 0.5 + 0.5 * m.V(i, 1);
+  std::vector<float> grey(16 * 16 * 3, 0.3f);
+  const morphage::TextureSampler tex(grey.data(), 16, 16, 3);
+  morphage::RenderScene scene;
+  scene.lights = {morphage::Light::directional({0.3, 0.5, 1.0}, 1.0f)};
+  morphage::SceneRenderOptions opt;
+  opt.shadows = morphage::ShadowMode::ShadowMap;
+  const morphage::Camera cam = morphage::Camera::lookAt({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 35.0, 64, 64);
+  morphage::RenderSurface s;
+  s.uvs = uv;
+  s.texture = &tex;
+  morphage::SceneRenderer r(m.V, m.F, s, scene, opt);
+  const auto textured = r.render(cam);
+  // Untextured with albedo 0.6: a fresh renderer is the reference.
+  morphage::Material mat = scene.material;
+  mat.albedo = Eigen::Vector3f::Constant(0.6f);
+  morphage::RenderScene scene2 = scene;
+  scene2.material = mat;
+  morphage::RenderSurface plain = s;
+  plain.texture = nullptr;
+  const auto reference = morphage::SceneRenderer(m.V, m.F, plain, scene2, opt).render(cam);
+  r.setAlbedo(nullptr, mat);
+  const auto switched = r.render(cam);
+  r.setAlbedo(&tex, scene.material);
+  const auto back = r.render(cam);
+  double dRef = 0, dBack = 0, dDiffer = 0;
+  for (std::size_t k = 0; k < switched.color.size(); ++k) {
+    dRef = std::max(dRef, double(std::abs(switched.color.data()[k] - reference.color.data()[k])));
+    dBack = std::max(dBack, double(std::abs(back.color.data()[k] - textured.color.data()[k])));
+    dDiffer = std::max(dDiffer, double(std::abs(switched.color.data()[k] - textured.color.data()[k])));
+  }
+  CHECK(dRef == 0.0);
+  CHECK(dBack == 0.0);
+  CHECK(dDiffer > 0.05);
+  morphage::Material bad = mat;
+  bad.albedo.x() = -1;
+  CHECK_THROWS_AS(r.setAlbedo(nullptr, bad), morphage::InvalidArgument);
+  morphage::RenderSurface noUV;
+  morphage::SceneRenderer r2(m.V, m.F, noUV, scene);
+  CHECK_THROWS_WITH(r2.setAlbedo(&tex, mat), Catch::Contains("texture coordinates"));
+}
+
 TEST_CASE("SceneRenderer: supersampling averages, constant environment gives pi L albedo", "[render][scene][env]") {
   const SceneSphereMesh m = sceneIcosphere(4);
   SceneAnalyticView view;

@@ -607,16 +607,15 @@ class AgeProgression {
       return out;
     };
     surf.texture = &albedo;
-    {
-      const SceneRenderer r(fr.mesh.vertices, fr.mesh.faces, surf, scene, ro);
-      fr.render = toSrgb(r.render(cam).color);
-    }
-    surf.texture = nullptr;
-    scene.material.albedo = Eigen::Vector3f(0.62f, 0.62f, 0.62f);
-    {
-      const SceneRenderer r(fr.mesh.vertices, fr.mesh.faces, surf, scene, ro);
-      fr.shading = toSrgb(r.render(cam).color);
-    }
+    SceneRenderer renderer(fr.mesh.vertices, fr.mesh.faces, surf, scene, ro);
+    SceneRenderResult out;
+    renderer.render(cam, out);
+    fr.render = toSrgb(out.color);
+    Material grey = scene.material;
+    grey.albedo = Eigen::Vector3f(0.62f, 0.62f, 0.62f);
+    renderer.setAlbedo(nullptr, grey);  // same normals, lights and shadow maps
+    renderer.render(cam, out);
+    fr.shading = toSrgb(out.color);
   }
 
   const AgingModel& model_;

@@ -161,6 +161,18 @@ public:
     }
   }
 
+  /// Changes the albedo between renders and keeps everything built (normals, mip selection,
+  /// shadow maps, BVH): `texture` (not owned; nullptr: the vertex colours or the material's
+  /// albedo) and the material. For a textured and a shading-only render of one surface.
+  void setAlbedo(const TextureSampler* texture, const Material& material) {
+    if (texture && texture->empty()) throw InvalidArgument("SceneRenderer::setAlbedo: empty texture");
+    if (texture && surface_.uvs.rows() == 0)
+      throw InvalidArgument("SceneRenderer::setAlbedo: a texture needs texture coordinates (the surface has none)");
+    material.validate();
+    surface_.texture = texture;
+    scene_.material = material;
+  }
+
   const Eigen::AlignedBox3d& bounds() const noexcept { return bounds_; }
   const std::vector<ShadowMap>& shadowMaps() const noexcept { return shadowMaps_; }
 
