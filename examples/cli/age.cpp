@@ -131,7 +131,7 @@ void runAge(const AgeArgs& a) {
   for (const morphage::AgeFrame& f : res.frames) {
     const std::string p = dir + "age_" + ageName(f.target);
     jobs.emplace_back(p + ".obj", [&f] { return morphage::encodeOBJ(f.mesh); });
-    jobs.emplace_back(p + "_texture.png", [&f] { return morphage::encodePNG(f.texture.view()); });
+    jobs.emplace_back(p + "_texture.png", [&f] { return morphage::encodePNGFast(f.texture.view()); });
     jobs.emplace_back(p + "_displacement.npy", [&f] {
       return morphage::encodeNpy(f.displacement.data(), {f.displacement.height(), f.displacement.width(), 3});
     });
@@ -142,7 +142,7 @@ void runAge(const AgeArgs& a) {
         for (std::size_t k = 0; k < n.width() * n.height(); ++k)
           for (int j = 0; j < 3; ++j)
             n.data()[3 * k + std::size_t(j)] = std::uint8_t(std::lround(127.5f * (f.normals.data()[9 * k + std::size_t(3 * c + j)] + 1.0f)));
-        return morphage::encodePNG(n.view());
+        return morphage::encodePNGFast(n.view());
       });
     renderJob.push_back(jobs.size());
     jobs.emplace_back(p + "_render.png", [&f] { return morphage::encodePNG(f.render.view()); });

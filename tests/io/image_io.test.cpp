@@ -107,7 +107,7 @@ TEST_CASE("PNG: 8- and 16-bit writes decode identically in python (zlib) and stb
   CHECK(s(0, 0, 1) == big(3, 5, 1));
   CHECK(s(19, 9, 2) == big(22, 14, 2));
   // Stored (uncompressed) deflate, the path used with an external stb, decodes too.
-  const std::string stored = morphage::detail::encodePNG<std::uint16_t>(pattern16(11, 7, 3).view(), false);
+  const std::string stored = morphage::detail::encodePNG<std::uint16_t>(pattern16(11, 7, 3).view(), morphage::detail::PngDeflate::Stored);
   CHECK(parseImage16(stored, "stored.png").pixels() == pattern16(11, 7, 3).pixels());
   writeTestFile(d + "/stored.png", stored);
 
@@ -122,6 +122,48 @@ TEST_CASE("PNG: 8- and 16-bit writes decode identically in python (zlib) and stb
                  "open('" + d + "/sum.txt', 'w').write(str(total))\n",
              "png_zlib") == 0);
   CHECK(readTestFile(d + "/sum.txt") == std::to_string(expectSum));
+}
+
+TEST_CASE("PNG: the fast deflate decodes losslessly in stb and python's zlib", "[io][png][fast]") {
+  const std::string d = tmpPath("png_fast");
+  run("mkdir -p " + d);
+  std::vector<Image<std::uint8_t>> imgs;
+  imgs.push_back(pattern8(37, 23, 3));
+  imgs.push_back(pattern8(1, 1, 1));
+  Image<std::uint8_t> noise(300, 200, 4), flat(700, 300, 3), runs(5000, 20, 3);
+  std::uint32_t st = 12345;
+  for (std::size_t k = 0; k < noise.size(); ++k) {
+    st = st * 1664525u + 1013904223u;
+    noise.data()[k] = std::uint8_t(st >> 24);
+  }
+  std::fill(flat.data(), flat.data() + flat.size(), std::uint8_t(200));
+  for (std::size_t k = 0; k < runs.size(); ++k) runs.data()[k] = std::uint8_t((k / 7) % 13 * 19);  // repeats far apart
+  imgs.push_back(noise);
+  imgs.push_back(flat);
+  imgs.push_back(runs);
+  for (std::size_t i = 0; i < imgs.size(); ++i) {
+    const std::string fast = encodePNGFast(imgs[i].view());
+    CHECK(parseImage(fast, "fast.png").pixels() == imgs[i].pixels());
+    writeTestFile(d + "/f" + std::to_string(i) + ".png", fast);
+  }
+  // Compressible images shrink (the flat one to almost nothing), noise does not grow much.
+  const std::size_t flatBytes = encodePNGFast(flat.view()).size(), noiseBytes = encodePNGFast(noise.view()).size();
+  CHECK(flatBytes < flat.size() / 100);
+  CHECK(noiseBytes < noise.size() + noise.size() / 8 + 1024);
+  const auto p16 = pattern16(29, 17, 2);
+  CHECK(parseImage16(encodePNGFast(p16.view()), "fast16.png").pixels() == p16.pixels());
+
+  if (!havePeer("python:zlib")) return;
+  REQUIRE(py(std::string(kPyPng) + "\ntotal = 0\n"
+                 "for i in range(5):\n"
+                 "    W, H, C, D, vals = decode('" + d + "/f' + str(i) + '.png')\n"
+                 "    total += sum(vals)\n"
+                 "open('" + d + "/sum.txt', 'w').write(str(total))\n",
+             "png_fast_zlib") == 0);
+  long long expect = 0;
+  for (const auto& im : imgs)
+    for (auto v : im.pixels()) expect += v;
+  CHECK(readTestFile(d + "/sum.txt") == std::to_string(expect));
 }
 
 TEST_CASE("PNG/JPEG: files written by PIL read the same in morphage", "[io][png][jpeg]") {

@@ -11,6 +11,8 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <utility>
+#include <vector>
 #include <limits>
 #include <string>
 #include <type_traits>
@@ -113,6 +115,108 @@ inline std::string zlibStored(const unsigned char* data, std::size_t n) {
   return out;
 }
 
+/// A zlib stream of one fixed-Huffman deflate block with greedy LZ77 matching (RFC 1950/1951):
+/// one hash probe per position (4-byte hash, 32 KiB window), no lazy matching. Several times
+/// faster than stb's compressor for a somewhat larger output; for big maps where time matters.
+inline std::string zlibFast(const unsigned char* data, std::size_t n) {
+  std::string out;
+  out.reserve(n / 2 + 64);
+  out.push_back(char(0x78));
+  out.push_back(char(0x01));
+  std::uint64_t bits = 0;
+  int nbits = 0;
+  const auto put = [&](std::uint32_t v, int k) {  // k <= 32 bits, LSB first
+    bits |= std::uint64_t(v) << nbits;
+    nbits += k;
+    while (nbits >= 8) {
+      out.push_back(char(bits & 0xFF));
+      bits >>= 8;
+      nbits -= 8;
+    }
+  };
+  const auto reversed = [](std::uint32_t code, int len) {
+    std::uint32_t r = 0;
+    for (int i = 0; i < len; ++i) r |= ((code >> i) & 1u) << (len - 1 - i);
+    return r;
+  };
+  // Fixed literal/length codes (RFC 1951 3.2.6), stored bit-reversed for LSB-first output.
+  static const auto lit = [] {
+    std::array<std::uint32_t, 288> c{};
+    std::array<std::uint8_t, 288> l{};
+    for (int v = 0; v < 288; ++v) {
+      std::uint32_t code;
+      int len;
+      if (v < 144) { code = 0x30u + unsigned(v); len = 8; }
+      else if (v < 256) { code = 0x190u + unsigned(v - 144); len = 9; }
+      else if (v < 280) { code = unsigned(v - 256); len = 7; }
+      else { code = 0xC0u + unsigned(v - 280); len = 8; }
+      std::uint32_t r = 0;
+      for (int i = 0; i < len; ++i) r |= ((code >> i) & 1u) << (len - 1 - i);
+      c[std::size_t(v)] = r;
+      l[std::size_t(v)] = std::uint8_t(len);
+    }
+    return std::make_pair(c, l);
+  }();
+  static const unsigned short lenBase[29] = {3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17, 19, 23, 27, 31,
+                                             35, 43, 51, 59, 67, 83, 99, 115, 131, 163, 195, 227, 258};
+  static const unsigned char lenExtra[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
+  static const unsigned short distBase[30] = {1, 2, 3, 4, 5, 7, 9, 13, 17, 25, 33, 49, 65, 97, 129, 193,
+                                              257, 385, 513, 769, 1025, 1537, 2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577};
+  static const unsigned char distExtra[30] = {0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13};
+  const auto literal = [&](unsigned v) { put(lit.first[v], lit.second[v]); };
+  put(1, 1);  // BFINAL
+  put(1, 2);  // BTYPE = 01, fixed Huffman
+  constexpr int hashBits = 16;
+  std::vector<std::int64_t> head(std::size_t(1) << hashBits, -1);
+  const auto hash4 = [&](std::size_t i) {
+    std::uint32_t v;
+    std::memcpy(&v, data + i, 4);
+    return (v * 2654435761u) >> (32 - hashBits);
+  };
+  std::size_t i = 0;
+  while (i < n) {
+    std::size_t best = 0, dist = 0;
+    if (i + 4 <= n) {
+      const std::uint32_t h = hash4(i);
+      const std::int64_t cand = head[h];
+      head[h] = std::int64_t(i);
+      if (cand >= 0 && i - std::size_t(cand) <= 32768) {
+        const unsigned char* a = data + cand;
+        const unsigned char* b = data + i;
+        const std::size_t maxLen = std::min<std::size_t>(258, n - i);
+        std::size_t L = 0;
+        while (L < maxLen && a[L] == b[L]) ++L;
+        if (L >= 4) {
+          best = L;
+          dist = i - std::size_t(cand);
+        }
+      }
+    }
+    if (!best) {
+      literal(data[i]);
+      ++i;
+      continue;
+    }
+    int lc = 28;
+    while (lenBase[lc] > best) --lc;
+    literal(257u + unsigned(lc));
+    if (lenExtra[lc]) put(std::uint32_t(best - lenBase[lc]), lenExtra[lc]);
+    int dc = 29;
+    while (distBase[dc] > dist) --dc;
+    put(reversed(std::uint32_t(dc), 5), 5);
+    if (distExtra[dc]) put(std::uint32_t(dist - distBase[dc]), distExtra[dc]);
+    // Index the positions inside the match too (cheap, keeps long runs matching).
+    const std::size_t end = std::min(i + best, n >= 4 ? n - 3 : 0);
+    for (std::size_t k = i + 1; k < end; ++k) head[hash4(k)] = std::int64_t(k);
+    i += best;
+  }
+  literal(256);  // end of block
+  if (nbits > 0) put(0, 8 - nbits);
+  const std::uint32_t ad = adler32(data, n);
+  for (int sh = 24; sh >= 0; sh -= 8) out.push_back(char((ad >> sh) & 0xFF));
+  return out;
+}
+
 inline void putBE32(std::string& s, std::uint32_t v) {
   for (int sh = 24; sh >= 0; sh -= 8) s.push_back(char((v >> sh) & 0xFF));
 }
@@ -130,10 +234,14 @@ inline int paeth(int a, int b, int c) {
   return pb <= pc ? b : c;
 }
 
+/// How the filtered rows are deflated.
+enum class PngDeflate { Stored, Best, Fast };
+
 /// PNG encoder for 8- or 16-bit samples with per-row adaptive filtering (minimum sum of
-/// absolute filtered bytes, the usual heuristic). `compressed` = false writes stored blocks.
+/// absolute filtered bytes, the usual heuristic). Best: stb's compressor (stored blocks when it
+/// is not available); Fast: zlibFast; Stored: no compression.
 template <class T>
-std::string encodePNG(const ImageView<const T>& img, bool compressed = true) {
+std::string encodePNG(const ImageView<const T>& img, PngDeflate deflate = PngDeflate::Best) {
   static_assert(std::is_same<T, std::uint8_t>::value || std::is_same<T, std::uint16_t>::value,
                 "encodePNG: pixels must be std::uint8_t or std::uint16_t");
   const std::size_t w = img.width(), h = img.height(), c = img.channels();
@@ -159,30 +267,41 @@ std::string encodePNG(const ImageView<const T>& img, bool compressed = true) {
     }
     int bestFilter = 0;
     std::uint64_t bestScore = std::numeric_limits<std::uint64_t>::max();
+    const unsigned char* X = reinterpret_cast<const unsigned char*>(cur.data());
+    const unsigned char* B = reinterpret_cast<const unsigned char*>(prev.data());
+    unsigned char* O = reinterpret_cast<unsigned char*>(&trial[0]);
     for (int f = 0; f < 5; ++f) {
       if (y == 0 && (f == 2 || f == 4)) continue;  // same as Sub/None on the first row
+      // One tight loop per filter (the first bpp bytes have no left neighbour: a = c = 0).
+      const std::size_t k0 = std::min(bpp, rowBytes);
+      switch (f) {
+        case 0: std::memcpy(O, X, rowBytes); break;
+        case 1:
+          for (std::size_t i = 0; i < k0; ++i) O[i] = X[i];
+          for (std::size_t i = k0; i < rowBytes; ++i) O[i] = (unsigned char)(X[i] - X[i - bpp]);
+          break;
+        case 2:
+          for (std::size_t i = 0; i < rowBytes; ++i) O[i] = (unsigned char)(X[i] - B[i]);
+          break;
+        case 3:
+          for (std::size_t i = 0; i < k0; ++i) O[i] = (unsigned char)(X[i] - (B[i] >> 1));
+          for (std::size_t i = k0; i < rowBytes; ++i) O[i] = (unsigned char)(X[i] - ((X[i - bpp] + B[i]) >> 1));
+          break;
+        default:
+          for (std::size_t i = 0; i < k0; ++i) O[i] = (unsigned char)(X[i] - B[i]);  // paeth(0, b, 0) = b
+          for (std::size_t i = k0; i < rowBytes; ++i) O[i] = (unsigned char)(X[i] - paeth(X[i - bpp], B[i], B[i - bpp]));
+          break;
+      }
       std::uint64_t score = 0;
       for (std::size_t i = 0; i < rowBytes; ++i) {
-        const int x = (unsigned char)cur[i];
-        const int a = i >= bpp ? (unsigned char)cur[i - bpp] : 0;
-        const int b = (unsigned char)prev[i];
-        const int cc = i >= bpp ? (unsigned char)prev[i - bpp] : 0;
-        int pred = 0;
-        switch (f) {
-          case 1: pred = a; break;
-          case 2: pred = b; break;
-          case 3: pred = (a + b) >> 1; break;
-          case 4: pred = paeth(a, b, cc); break;
-          default: break;
-        }
-        const unsigned char v = (unsigned char)((x - pred) & 0xFF);
-        trial[i] = char(v);
+        const unsigned v = O[i];
         score += v < 128 ? v : 256 - v;
       }
       if (score < bestScore) {
         bestScore = score;
         bestFilter = f;
         best.swap(trial);
+        O = reinterpret_cast<unsigned char*>(&trial[0]);
       }
     }
     raw[y * (rowBytes + 1)] = char(bestFilter);
@@ -190,15 +309,16 @@ std::string encodePNG(const ImageView<const T>& img, bool compressed = true) {
     prev.swap(cur);
   }
   std::string idat;
+  if (deflate == PngDeflate::Fast) idat = zlibFast(reinterpret_cast<const unsigned char*>(raw.data()), raw.size());
 #if MORPHAGE_STB_WRITE_PRIVATE
-  if (compressed) {
+  if (deflate == PngDeflate::Best) {
     int zlen = 0;
     unsigned char* z = stbi_zlib_compress(reinterpret_cast<unsigned char*>(&raw[0]), int(raw.size()), &zlen, 8);
     if (z && zlen > 0) idat.assign(reinterpret_cast<const char*>(z), std::size_t(zlen));
     std::free(z);
   }
 #else
-  (void)compressed;  // stbi_zlib_compress is not declared by an external stb_image_write.h
+  // stbi_zlib_compress is not declared by an external stb_image_write.h: Best falls back to stored.
 #endif
   if (idat.empty()) idat = zlibStored(reinterpret_cast<const unsigned char*>(raw.data()), raw.size());
 
@@ -224,6 +344,14 @@ std::string encodePNG(const ImageView<const T>& img, bool compressed = true) {
 inline std::string encodePNG(const ImageView<const std::uint8_t>& img) { return detail::encodePNG(img); }
 /// PNG bytes of a 16-bit image (1-4 channels); samples are stored big-endian as PNG requires.
 inline std::string encodePNG(const ImageView<const std::uint16_t>& img) { return detail::encodePNG(img); }
+/// The same with the fast deflate (detail::zlibFast): several times faster, files somewhat
+/// larger. For big maps written in bulk (`morphage age`).
+inline std::string encodePNGFast(const ImageView<const std::uint8_t>& img) {
+  return detail::encodePNG(img, detail::PngDeflate::Fast);
+}
+inline std::string encodePNGFast(const ImageView<const std::uint16_t>& img) {
+  return detail::encodePNG(img, detail::PngDeflate::Fast);
+}
 
 
 }  // namespace morphage
