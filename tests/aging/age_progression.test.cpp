@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "support/aging_population.hpp"
 #include "support/test_support.hpp"
 
 using namespace morphage;
@@ -23,72 +24,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// A population of `n` faces on the canonical face: identity = 3 smooth random fields, age sags
-/// the lower face and darkens/yellows the texture, weight inflates the cheeks.
-std::string agingPopulation(const std::string& name, int n) {
-  const std::string dir = tmpPath(name);
-  fs::remove_all(dir);
-  fs::create_directories(dir + "/meshes");
-  fs::create_directories(dir + "/textures");
-  const TriangleMesh<double> t = readOBJ<double>(dataPath("canonical_face.obj"));
-  writeOBJ(dir + "/template.obj", t);
-  Random rng(7);
-  std::ofstream csv(dir + "/attributes.csv");
-  csv << "id,age,weight\n";
-  JsonValue faces = JsonValue::array();
-  for (int i = 0; i < n; ++i) {
-    const double age = 20 + 65.0 * (i + 0.5) / n, weight = 50 + 60 * rng.uniform();
-    const double c[3] = {rng.normal(), rng.normal(), rng.normal()};
-    TriangleMesh<double> m = t;
-    const double ta = std::pow((age - 20) / 65.0, 1.2), tw = (weight - 50) / 60;
-    for (Eigen::Index v = 0; v < m.vertices.rows(); ++v) {
-      const Eigen::Vector3d p = t.vertices.row(v).transpose();
-      const double lower = std::exp(-std::pow((p.y() + 5) / 3.0, 2)) * std::min(1.0, std::abs(p.x()) / 4);
-      const double cheek = std::exp(-(std::pow(std::abs(p.x()) - 4.5, 2) + std::pow(p.y() + 1, 2)) / 6.0);
-      Eigen::Vector3d d(0.3 * c[0] * std::sin(p.y() / 3), 0.3 * c[1] * std::cos(p.x() / 4), 0.2 * c[2] * p.x() * p.y() / 40);
-      d.y() -= 0.8 * ta * lower;
-      d.z() += 0.6 * tw * cheek;
-      m.vertices.row(v) += d.transpose();
-    }
-    char id[16];
-    std::snprintf(id, sizeof id, "p%03d", i);
-    writeOBJ(dir + "/meshes/" + id + ".obj", m);
-    Image<std::uint8_t> tex(32, 32, 3);
-    for (std::size_t y = 0; y < 32; ++y)
-      for (std::size_t x = 0; x < 32; ++x) {
-        const double base[3] = {0.8 - 0.1 * ta, 0.62 - 0.08 * ta, 0.52 - 0.12 * ta};
-        for (std::size_t k = 0; k < 3; ++k)
-          tex(x, y, k) = std::uint8_t(std::lround(255 * std::clamp(base[k] + 0.03 * rng.normal() + 0.05 * double(y) / 32, 0.0, 1.0)));
-      }
-    writePNG(dir + "/textures/" + id + ".png", tex.view());
-    csv << id << "," << age << "," << weight << "\n";
-    JsonValue f = JsonValue::object();
-    f.set("id", id);
-    f.set("mesh", std::string("meshes/") + id + ".obj");
-    f.set("texture", std::string("textures/") + id + ".png");
-    faces.push_back(f);
-  }
-  SyntheticCurveGenerator::Options go;
-  go.width = go.height = 128;
-  writeLabeledCurves(dir + "/curves.json", SyntheticCurveGenerator(go).population(60, 20, 85, 3));
-  Image<std::uint8_t> skin(32, 32, 1);
-  for (std::size_t k = 0; k < skin.size(); ++k) skin.data()[k] = std::uint8_t(128 + 40 * std::sin(double(k) * 0.7));
-  writePNG(dir + "/skin.png", skin.view());
-  JsonValue pop = JsonValue::object();
-  pop.set("synthetic", true);
-  pop.set("generator", "tests/aging/age_progression.test.cpp");
-  pop.set("template", "template.obj");
-  pop.set("attributes", "attributes.csv");
-  pop.set("curves", "curves.json");
-  pop.set("skin_detail", "skin.png");
-  pop.set("faces", faces);
-  writeJsonFile(dir + "/population.json", pop);
-  return dir;
-}
-
 const AgingModel& agingTestModel() {
   static const AgingModel model = [] {
-    const std::string pop = agingPopulation("aging_pop", 40);
+    const std::string pop = writeAgingPopulation(dataPath("canonical_face.obj"), tmpPath("aging_pop"), 40);
     AgingModelBuildOptions o;
     o.colorResolution = 16;
     o.wrinkleResolution = 128;
@@ -276,7 +214,7 @@ TEST_CASE("AgeProgression and AgingModel reject bad input by name", "[aging]") {
   CHECK_THROWS_WITH(AgingModel::load(copy), Catch::Contains("model.json"));
   CHECK_THROWS_AS(AgingModel::load(tmpPath("no_such_model")), IOError);
   // The builder names the mesh that does not match the template.
-  const std::string pop = agingPopulation("aging_pop_bad", 6);
+  const std::string pop = writeAgingPopulation(dataPath("canonical_face.obj"), tmpPath("aging_pop_bad"), 6);
   TriangleMesh<double> cut = readOBJ<double>(pop + "/meshes/p002.obj");
   cut.vertices.conservativeResize(400, 3);
   cut.faces.resize(0, 3);
