@@ -47,23 +47,6 @@ struct AgeArgs {
 };
 
 #if MORPHAGE_HAVE_HDF5
-std::vector<double> parseAges(const std::string& s) {
-  std::vector<double> out;
-  std::size_t pos = 0;
-  while (pos <= s.size()) {
-    const std::size_t c = s.find(',', pos);
-    const std::string tok = s.substr(pos, c == std::string::npos ? std::string::npos : c - pos);
-    char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
-    if (tok.empty() || end != tok.c_str() + tok.size() || !std::isfinite(v))
-      throw morphage::InvalidArgument("--to: '" + tok + "' is not an age (expected A1,A2,...)");
-    out.push_back(v);
-    if (c == std::string::npos) break;
-    pos = c + 1;
-  }
-  return out;
-}
-
 /// "45" for whole ages, "45.5" otherwise: the file-name part of an age.
 std::string ageName(double a) {
   char b[32];
@@ -73,7 +56,7 @@ std::string ageName(double a) {
 
 void runAge(const AgeArgs& a) {
   // Check everything before the long work: arguments, model, face, texture, output folder.
-  const std::vector<double> requested = parseAges(a.to);
+  const std::vector<double> requested = parseNumbers(a.to, ',', "--to", "target ages A1,A2,...");
   for (std::size_t i = 0; i < requested.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (ageName(requested[i]) == ageName(requested[j])) throw morphage::InvalidArgument("--to: age " + ageName(requested[i]) + " given twice");

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cctype>
@@ -47,6 +48,25 @@ inline std::vector<int> parseSize(const std::string& s, std::size_t parts, const
 inline std::uint64_t& memoryBudget() {
   static std::uint64_t budget = morphage::defaultMemoryBudget();
   return budget;
+}
+
+/// Finite numbers separated by `sep` ("40,60,80", "-5:15:2"). A bad or empty token throws
+/// InvalidArgument "<flag>: '<token>' is not a number (expected <expected>)".
+inline std::vector<double> parseNumbers(const std::string& s, char sep, const std::string& flag, const std::string& expected) {
+  std::vector<double> out;
+  std::size_t pos = 0;
+  while (true) {
+    const std::size_t at = s.find(sep, pos);
+    const std::string tok = s.substr(pos, at == std::string::npos ? std::string::npos : at - pos);
+    char* end = nullptr;
+    const double v = std::strtod(tok.c_str(), &end);
+    if (tok.empty() || end != tok.c_str() + tok.size() || !std::isfinite(v))
+      throw morphage::InvalidArgument(flag + ": '" + tok + "' is not a number (expected " + expected + ")");
+    out.push_back(v);
+    if (at == std::string::npos) break;
+    pos = at + 1;
+  }
+  return out;
 }
 
 /// Parses "512M", "4G", "1.5G", "2T" or plain bytes for --max-memory.

@@ -14,9 +14,12 @@
 #include <string>
 
 #include "command.hpp"
+#include "common.hpp"
 #include "progress_bar.hpp"
 
 namespace {
+
+using morphage_cli::parseNumbers;
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -33,19 +36,7 @@ struct SvrOptions {
 
 /// "start:stop:step" (log2 exponents, stop included as in LIBSVM's grid.py) or a single value.
 std::vector<double> parseRange(const std::string& s, const std::string& flag) {
-  std::vector<double> parts;
-  std::size_t pos = 0;
-  while (true) {
-    const std::size_t colon = s.find(':', pos);
-    const std::string tok = s.substr(pos, colon == std::string::npos ? std::string::npos : colon - pos);
-    char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
-    if (tok.empty() || end != tok.c_str() + tok.size() || !std::isfinite(v))
-      throw morphage::InvalidArgument(flag + ": expected start:stop:step (log2 exponents), got '" + s + "'");
-    parts.push_back(v);
-    if (colon == std::string::npos) break;
-    pos = colon + 1;
-  }
+  const std::vector<double> parts = parseNumbers(s, ':', flag, "start:stop:step (log2 exponents)");
   if (parts.size() == 1) return parts;
   if (parts.size() != 3)
     throw morphage::InvalidArgument(flag + ": expected start:stop:step (log2 exponents), got '" + s + "'");
@@ -53,20 +44,7 @@ std::vector<double> parseRange(const std::string& s, const std::string& flag) {
 }
 
 std::vector<double> parseList(const std::string& s, const std::string& flag) {
-  std::vector<double> v;
-  std::size_t pos = 0;
-  while (pos <= s.size()) {
-    const std::size_t comma = s.find(',', pos);
-    const std::string tok = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
-    char* end = nullptr;
-    const double x = std::strtod(tok.c_str(), &end);
-    if (tok.empty() || end != tok.c_str() + tok.size())
-      throw morphage::InvalidArgument(flag + ": expected comma-separated numbers, got '" + s + "'");
-    v.push_back(x);
-    if (comma == std::string::npos) break;
-    pos = comma + 1;
-  }
-  return v;
+  return parseNumbers(s, ',', flag, "comma-separated numbers");
 }
 
 void loadXY(const SvrOptions& o, RowMatrix& X, Eigen::VectorXd& y) {

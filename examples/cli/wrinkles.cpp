@@ -72,16 +72,9 @@ struct SampleArgs {
 };
 
 std::vector<double> parseAges(const std::string& s) {
-  std::vector<double> out;
-  std::stringstream ss(s);
-  for (std::string tok; std::getline(ss, tok, ',');) {
-    char* end = nullptr;
-    const double a = std::strtod(tok.c_str(), &end);
-    if (tok.empty() || end != tok.c_str() + tok.size() || !std::isfinite(a) || a < 0 || a > 150)
-      throw morphage::InvalidArgument("--ages: '" + tok + "' is not an age in [0, 150] (expected e.g. 40,60,80)");
-    out.push_back(a);
-  }
-  if (out.empty()) throw morphage::InvalidArgument("--ages: no ages given");
+  const std::vector<double> out = parseNumbers(s, ',', "--ages", "ages in [0, 150], e.g. 40,60,80");
+  for (double a : out)
+    if (a < 0 || a > 150) throw morphage::InvalidArgument("--ages: " + std::to_string(a) + " is not an age in [0, 150]");
   return out;
 }
 
