@@ -10,6 +10,7 @@
 #include <morphage/aging/age_progression.hpp>
 #include <morphage/aging/aging_model.hpp>
 #include <morphage/aging/aging_model_builder.hpp>
+#include <morphage/aging/face_from_skull.hpp>
 #endif
 #include <morphage/core/atomic_file.hpp>
 #include <morphage/core/parallel_for.hpp>
@@ -21,6 +22,7 @@
 
 #include <chrono>
 #include <functional>
+#include <map>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -170,6 +172,44 @@ void runAge(const AgeArgs& a) {
 }
 #endif
 
+#if MORPHAGE_HAVE_HDF5
+/// `face-from-skull --set NAME=VALUE` (absolute) or NAME=+D / NAME=-D (change of the prediction).
+void runFaceFromSkull(const std::string& modelDir, const std::string& skullPath, const std::vector<std::string>& sets,
+                      double skullWeight, const std::string& outPath, const std::string& reportPath) {
+  morphage::AtomicFileSet::checkWritable(outPath);
+  if (!reportPath.empty()) morphage::AtomicFileSet::checkWritable(reportPath);
+  std::map<std::string, morphage::FaceFromSkullTarget> targets;
+  for (const std::string& item : sets) {
+    const std::size_t e = item.find('=');
+    if (e == std::string::npos || e == 0 || e + 1 == item.size())
+      throw morphage::InvalidArgument("--set: expected NAME=VALUE or NAME=+DELTA, got '" + item + "'");
+    const std::string name = item.substr(0, e), v = item.substr(e + 1);
+    morphage::FaceFromSkullTarget t;
+    t.relative = v[0] == '+' || v[0] == '-';
+    t.value = parseNumbers(v, ',', "--set " + name, "a number, or +D / -D for a change")[0];
+    if (!targets.emplace(name, t).second) throw morphage::InvalidArgument("--set: " + name + " given twice");
+  }
+  const morphage::AgingModel model = morphage::AgingModel::load(modelDir);
+  const morphage::TriangleMesh<double> skull = morphage::readOBJ<double>(skullPath);
+  const morphage::FaceFromSkullResult r = morphage::faceFromSkull(model, skull, targets, skullWeight);
+  morphage::AtomicFileSet out;
+  out.addBytes(outPath, morphage::encodeOBJ(r.face));
+  nlohmann::json rep;
+  rep["model"] = modelDir;
+  rep["skull"] = skullPath;
+  if (model.synthetic) rep["note"] = "SYNTHETIC model: " + model.note;
+  rep["skull_residual"] = r.skullResidual;
+  for (const auto& kv : r.before) rep["attributes"][kv.first]["from_skull"] = kv.second;
+  for (const auto& kv : r.attributes) rep["attributes"][kv.first]["fitted"] = kv.second;
+  for (const auto& kv : r.targets) rep["attributes"][kv.first]["target"] = kv.second;
+  if (!reportPath.empty()) out.addBytes(reportPath, rep.dump(2) + "\n");
+  out.commit();
+  std::fprintf(stderr, "face-from-skull: %s -> %s%s\n", skullPath.c_str(), outPath.c_str(), model.synthetic ? " (SYNTHETIC model)" : "");
+  for (const auto& kv : r.attributes)
+    std::fprintf(stderr, "  %s: %.2f from the skull -> %.2f\n", kv.first.c_str(), r.before.at(kv.first), kv.second);
+}
+#endif
+
 void setupAge(CLI::App& app) {
   auto a = std::make_shared<AgeArgs>();
   auto* c = app.add_subcommand("age", "Age progression of a 3D face: shape aging by attribute fitting plus rendered wrinkles (thesis 6.1, 6.4)");
@@ -192,6 +232,23 @@ void setupAge(CLI::App& app) {
   c->callback([] { throw morphage::InvalidArgument("age: this morphage was built without HDF5 (statismo models)"); });
 #endif
 
+  auto* fs = app.add_subcommand("face-from-skull", "Face from a skull with attribute targets (thesis 4.2.3, 6.2)");
+  auto fsModel = std::make_shared<std::string>(), fsSkull = std::make_shared<std::string>(), fsOut = std::make_shared<std::string>(),
+       fsReport = std::make_shared<std::string>();
+  auto fsSet = std::make_shared<std::vector<std::string>>();
+  auto fsWeight = std::make_shared<double>(1.0);
+  fs->add_option("--model", *fsModel, "aging model directory with skull parts (morphage aging build-model)")->required();
+  fs->add_option("--skull", *fsSkull, "skull mesh registered onto the model's skull template (.obj)")->required();
+  fs->add_option("--set", *fsSet, "attribute target NAME=VALUE or a change NAME=+D / NAME=-D (others are held)");
+  fs->add_option("--skull-weight", *fsWeight, "lambda_s of the skull term (eq. 4.27)")->capture_default_str();
+  fs->add_option("--out", *fsOut, "face mesh (.obj)")->required();
+  fs->add_option("--report", *fsReport, "JSON with the attributes from the skull, their targets and the fitted values");
+#if MORPHAGE_HAVE_HDF5
+  fs->callback([=] { runFaceFromSkull(*fsModel, *fsSkull, *fsSet, *fsWeight, *fsOut, *fsReport); });
+#else
+  fs->callback([] { throw morphage::InvalidArgument("face-from-skull: this morphage was built without HDF5 (statismo models)"); });
+#endif
+
   auto* g = app.add_subcommand("aging", "Aging model directories");
   g->require_subcommand(1);
   auto* b = g->add_subcommand("build-model", "Train an aging model directory from a population folder (aging/aging_model_builder.hpp)");
@@ -209,8 +266,9 @@ void setupAge(CLI::App& app) {
     o.progress = bar.callback();
     const auto r = morphage::buildAgingModel(*pop, *out, o);
     bar.finish();
-    std::fprintf(stderr, "aging build-model: %zu faces of %zu vertices%s, shape %ld components, colour %ld, %zu wrinkle curves -> %s\n",
-                 r.faces, r.vertices, r.synthetic ? " (SYNTHETIC)" : "", r.shapeComponents, r.colorComponents, r.curves, out->c_str());
+    std::fprintf(stderr, "aging build-model: %zu faces of %zu vertices%s, shape %ld components, colour %ld, skull %ld, %zu wrinkle curves -> %s\n",
+                 r.faces, r.vertices, r.synthetic ? " (SYNTHETIC)" : "", r.shapeComponents, r.colorComponents, r.skullComponents, r.curves,
+                 out->c_str());
     for (const auto& kv : r.cvCorrelation) std::fprintf(stderr, "  %s SVR: cross-validated r^2 %.3f\n", kv.first.c_str(), kv.second);
   });
 #else

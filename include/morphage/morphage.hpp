@@ -116,4 +116,5 @@
 #include "morphage/aging/age_progression.hpp"
 #include "morphage/aging/aging_model.hpp"
 #include "morphage/aging/aging_model_builder.hpp"
+#include "morphage/aging/face_from_skull.hpp"
 #endif

@@ -38,6 +38,10 @@ circles, brown age spots (count and contrast growing after ~50) and uneven pigme
 No wrinkles: the wrinkle model adds those. `skin_detail.png` is a separate 256 x 256 periodic
 (seamlessly tileable) gray patch of pores and fine cross-hatched lines for quilting.
 
+Skulls (skulls/<id>.obj, skull_template.obj, demo_skull.obj) are a SYNTHETIC bone-surface proxy for
+face from skull (thesis 6.2): the template moved 0.6 cm inwards along its smoothed normals plus the
+person's identity field; age and weight act only on the soft tissue over it. Not a real skull.
+
 Also written: attributes.csv (age ~ U[20, 85], weight ~ U[50, 110] kg, independent), curves.json
 (from `morphage wrinkles synth-curves`, same UV layout), a held-out demo face (age 30, 70 kg,
 another seed) and population.json describing it all. Deterministic for a seed. The output folder
@@ -594,9 +598,18 @@ def make_skin_detail(rng, S=256):
 # ----------------------------------------------------------------------------------------------
 # Population
 # ----------------------------------------------------------------------------------------------
+TISSUE_CM = 0.6  # soft-tissue thickness of the bone-surface proxy
+
+
 def person_shape(tpl, rng, age, weight, agefield, wfield):
-    """x = template + identity + t(age) * age field + f(weight) * weight field."""
-    return tpl.V + identity_displacement(tpl, rng) + age_weight(age) * agefield + weight_fullness(weight) * wfield
+    """x = template + identity + t(age) * age field + f(weight) * weight field, and the person's
+    SYNTHETIC bone-surface proxy ("skull"): template - 0.6 cm * smoothed normal + identity. The
+    identity is carried by the bone; age and weight change only the soft tissue over it, which is
+    what face-from-skull (thesis 6.2) must infer. It is not a real skull shape."""
+    ident = identity_displacement(tpl, rng)
+    x = tpl.V + ident + age_weight(age) * agefield + weight_fullness(weight) * wfield
+    bone = tpl.V - TISSUE_CM * tpl.N + ident
+    return x, bone
 
 
 def find_morphage(arg):
@@ -659,12 +672,16 @@ def main():
     try:
         os.makedirs(os.path.join(tmp, "meshes"))
         os.makedirs(os.path.join(tmp, "textures"))
+        os.makedirs(os.path.join(tmp, "skulls"))
         header = ["SYNTHETIC: morphage demo population, not measured data (scripts/tools/make_population.py)",
                   "derived from the MediaPipe canonical face mesh (Copyright Google LLC, Apache-2.0, "
                   "see tests/data/LICENSES.md), refined by 2 steps of Loop subdivision",
                   "units: cm", "+y up, face looks down +z; per-vertex UVs with v up; triangles counter-clockwise"]
         with open(os.path.join(tmp, "template.obj"), "w") as fh:
             fh.write(obj_text(V, T, F, header))
+        with open(os.path.join(tmp, "skull_template.obj"), "w") as fh:
+            fh.write(obj_text(V - TISSUE_CM * tpl.N, T, F, header[:1] + ["bone-surface proxy template: template - 0.6 cm * normal"]
+                              + header[1:]))
         ss = np.random.SeedSequence(a.seed)
         attr_rng = np.random.default_rng(ss.spawn(1)[0])
         ages = attr_rng.uniform(20, 85, a.faces)
@@ -673,13 +690,16 @@ def main():
         for i in range(a.faces):
             pid = f"p{i:03d}"
             rng = np.random.default_rng([a.seed, 1, i])
-            X = person_shape(tpl, rng, ages[i], weights[i], agefield, wfield)
+            X, bone = person_shape(tpl, rng, ages[i], weights[i], agefield, wfield)
+            with open(os.path.join(tmp, "skulls", pid + ".obj"), "w") as fh:
+                fh.write(obj_text(bone, T, F, header[:1] + [f"bone-surface proxy of person {pid}"] + header[1:]))
             with open(os.path.join(tmp, "meshes", pid + ".obj"), "w") as fh:
                 fh.write(obj_text(X, T, F, header[:1] + [f"person {pid}, age {ages[i]:.2f}, weight {weights[i]:.2f} kg"]
                                   + header[1:]))
             save_png(make_texture(base, ages[i], np.random.default_rng([a.seed, 2, i])),
                      os.path.join(tmp, "textures", pid + ".png"))
-            faces.append({"id": pid, "mesh": f"meshes/{pid}.obj", "texture": f"textures/{pid}.png"})
+            faces.append({"id": pid, "mesh": f"meshes/{pid}.obj", "texture": f"textures/{pid}.png",
+                          "skull": f"skulls/{pid}.obj"})
             if (i + 1) % 10 == 0:
                 log(f"{i + 1}/{a.faces} faces ({time.time() - t0:.1f} s)")
         with open(os.path.join(tmp, "attributes.csv"), "w", newline="") as fh:
@@ -689,7 +709,9 @@ def main():
                 w.writerow([f"p{i:03d}", f"{ages[i]:.2f}", f"{weights[i]:.2f}"])
         # held-out demo person: same generators, another seed stream
         demo_rng = np.random.default_rng([a.seed, 3, 0])
-        Xd = person_shape(tpl, demo_rng, 30.0, 70.0, agefield, wfield)
+        Xd, boned = person_shape(tpl, demo_rng, 30.0, 70.0, agefield, wfield)
+        with open(os.path.join(tmp, "demo_skull.obj"), "w") as fh:
+            fh.write(obj_text(boned, T, F, header[:1] + ["bone-surface proxy of the held-out demo person"] + header[1:]))
         with open(os.path.join(tmp, "demo_face.obj"), "w") as fh:
             fh.write(obj_text(Xd, T, F, header[:1] + ["held-out demo person (not in the population), age 30, weight 70 kg"]
                               + header[1:]))
@@ -705,10 +727,11 @@ def main():
             "synthetic": True,
             "generator": f"scripts/tools/make_population.py --faces {a.faces} --seed {a.seed} "
                          f"--texture-size {S}: not measured data",
-            "seed": a.seed, "template": "template.obj", "texture_size": S,
+            "seed": a.seed, "template": "template.obj", "skull_template": "skull_template.obj", "texture_size": S,
             "attributes": "attributes.csv", "curves": "curves.json", "skin_detail": "skin_detail.png",
             "faces": faces,
-            "demo_face": {"mesh": "demo_face.obj", "texture": "demo_face.png", "age": 30, "weight": 70},
+            "demo_face": {"mesh": "demo_face.obj", "texture": "demo_face.png", "skull": "demo_skull.obj", "age": 30,
+                          "weight": 70},
         }
         with open(os.path.join(tmp, "population.json"), "w") as fh:
             json.dump(meta, fh, indent=1)

@@ -4,6 +4,7 @@
 // headless Chromium, and bad input refused before anything is written.
 #include <morphage/io/json.hpp>
 #include <morphage/io/npy.hpp>
+#include <morphage/io/obj.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -140,5 +141,36 @@ TEST_CASE("morphage age refuses bad input before writing anything", "[aging][cli
   // Bad target list.
   CHECK(run(agingCliAge(out, "--to 50,,60") + " 2>" + log) != 0);
   CHECK_THAT(agingCliRead(log), Catch::Contains("--to"));
+  CHECK_FALSE(fs::exists(out));
+}
+
+TEST_CASE("morphage face-from-skull reconstructs the held-out face and follows attribute targets", "[aging][cli][skull]") {
+  if (!morphage_test::havePeer("python:scipy")) return;
+  const std::string model = agingCliModel(), pop = tmpPath("cli_aging_pop");
+  const std::string out = tmpPath("cli_ffs.obj"), rep = tmpPath("cli_ffs.json"), log = tmpPath("cli_ffs.log");
+  REQUIRE(run(cli() + " -q face-from-skull --model " + model + " --skull " + pop + "/demo_skull.obj --out " + out) == 0);
+  const auto truth = morphage::readOBJ<double>(pop + "/demo_face.obj"), tmpl = morphage::readOBJ<double>(pop + "/template.obj");
+  const auto recon = morphage::readOBJ<double>(out);
+  REQUIRE(recon.vertices.rows() == truth.vertices.rows());
+  const double err = (recon.vertices - truth.vertices).rowwise().norm().mean();
+  const double base = (tmpl.vertices - truth.vertices).rowwise().norm().mean();
+  INFO("mean vertex error " << err << " cm, template " << base << " cm");
+  CHECK(err < 0.5 * base);  // the skull carries the identity
+  // A change of weight is reached, age is held.
+  REQUIRE(run(cli() + " -q face-from-skull --model " + model + " --skull " + pop + "/demo_skull.obj --set weight=+15 --out " + out +
+              " --report " + rep) == 0);
+  const morphage::JsonValue r = morphage::readJsonFile(rep);
+  const morphage::JsonValue& w = r.at("attributes").at("weight");
+  CHECK(w.at("target").asDouble() == Approx(w.at("from_skull").asDouble() + 15));
+  CHECK(std::abs(w.at("fitted").asDouble() - w.at("target").asDouble()) < 1.5);
+  const morphage::JsonValue& a = r.at("attributes").at("age");
+  CHECK(std::abs(a.at("fitted").asDouble() - a.at("from_skull").asDouble()) < 1.0);
+  // Bad input: a skull of another topology, an unknown attribute; nothing written.
+  fs::remove(out);
+  CHECK(run(cli() + " face-from-skull --model " + model + " --skull " + morphage_test::dataPath("canonical_face.obj") + " --out " + out +
+            " 2>" + log) != 0);
+  CHECK_THAT(agingCliRead(log), Catch::Contains("468 vertices") && Catch::Contains("skull template"));
+  CHECK(run(cli() + " face-from-skull --model " + model + " --skull " + pop + "/demo_skull.obj --set height=+3 --out " + out + " 2>" + log) != 0);
+  CHECK_THAT(agingCliRead(log), Catch::Contains("height"));
   CHECK_FALSE(fs::exists(out));
 }

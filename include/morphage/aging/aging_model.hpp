@@ -17,7 +17,11 @@
 ///    "wrinkles": "wrinkles",              a wrinkle model directory (morphage wrinkles train); optional
 ///    "appearance": {...},                 WrinkleAppearance parameters (wrinkle/wrinkle_appearance.hpp)
 ///    "skin_detail": "skin_detail.png",    grey patch of fine skin structure for quilting; optional
-///    "view": {"direction": [0, 0, -1], "up": [0, 1, 0]}}   the render camera's axis; optional
+///    "view": {"direction": [0, 0, -1], "up": [0, 1, 0]},  the render camera's axis; optional
+///    "skull": {"template": "skull_template.obj", "model": "skull.h5" (group "skull"),
+///              "to_face": "skull_to_face.npy", "from_face": "face_to_skull.npy"}}
+///                                         face from skull (4.2.3, 6.2): skull PCA and the ridge
+///                                         maps between skull and shape coefficients; optional
 ///
 /// SVR files are LIBSVM nu-SVR models whose features are the standardised coefficients. The
 /// linear attribute regressors of `--linear` (attribute vectors, thesis 4.1) are fitted on load
@@ -77,6 +81,10 @@ class AgingModel {
   WrinkleModel wrinkles;
   WrinkleAppearance appearance;
   Image<std::uint8_t> skinDetail;             ///< empty when the model has none
+  bool hasSkull = false;                      ///< face from skull parts present ("skull")
+  TriangleMesh<double> skullTemplate;
+  PCAModel<double> skull;
+  Eigen::MatrixXd skullToFace, faceToSkull;   ///< ridge maps between the coefficient spaces
   Eigen::Vector3d viewDirection{0, 0, -1};    ///< render camera looks along this ("view": {"direction"})
   Eigen::Vector3d viewUp{0, 1, 0};            ///< and has this up ("view": {"up"})
 
@@ -170,6 +178,22 @@ class AgingModel {
       if (!(m.viewDirection.norm() > 0) || !(m.viewDirection.cross(m.viewUp).norm() > 1e-6 * m.viewUp.norm() * m.viewDirection.norm()))
         throw InvalidArgument(view->where() + ": view direction must be non-zero and not parallel to up");
       m.viewDirection.normalize();
+    }
+    if (const JsonValue* sk = meta.find("skull")) {
+      m.hasSkull = true;
+      m.skullTemplate = readOBJ<double>(sub(*sk, "template", "skull.template"));
+      m.skull = readStatismoModel<double>(sub(*sk, "model", "skull.model"), "skull").model;
+      m.skullToFace = readNpyMatrix<double>(sub(*sk, "to_face", "skull.to_face"));
+      m.faceToSkull = readNpyMatrix<double>(sub(*sk, "from_face", "skull.from_face"));
+      const Eigen::Index ks = m.skull.numComponents(), kf = m.shape.numComponents();
+      if (m.skull.dimension() != 3 * m.skullTemplate.vertices.rows() || m.skullToFace.rows() != kf || m.skullToFace.cols() != ks ||
+          m.faceToSkull.rows() != ks || m.faceToSkull.cols() != kf)
+        throw InvalidArgument(metaPath + ": skull parts disagree: skull model dimension " + std::to_string(m.skull.dimension()) +
+                              ", template " + std::to_string(m.skullTemplate.vertices.rows()) + " vertices, maps " +
+                              std::to_string(m.skullToFace.rows()) + "x" + std::to_string(m.skullToFace.cols()) + " and " +
+                              std::to_string(m.faceToSkull.rows()) + "x" + std::to_string(m.faceToSkull.cols()) +
+                              " (expected " + std::to_string(kf) + "x" + std::to_string(ks) + " and " + std::to_string(ks) + "x" +
+                              std::to_string(kf) + ")");
     }
     if (meta.find("skin_detail")) m.skinDetail = readImage(part("skin_detail"), 1);
     return m;

@@ -14,7 +14,9 @@
 /// `colorResolution`^2 (when every face has one), per attribute a nu-SVR on the standardised
 /// shape coefficients (and for age on the colour coefficients) with C and gamma chosen by 5-fold
 /// cross-validation, the wrinkle model from the curves (when given), default appearance
-/// parameters scaled to the template's size. The directory is written as a unit.
+/// parameters scaled to the template's size, and with "skull_template" and a "skull" per face
+/// (meshes in one skull correspondence) a skull PCA with ridge maps skull <-> face coefficients
+/// for face from skull (4.2.3, 6.2). The directory is written as a unit.
 #pragma once
 
 #include <Eigen/Core>
@@ -39,6 +41,7 @@
 #include "morphage/learn/nu_svr.hpp"
 #include "morphage/model/io/statismo_hdf5.hpp"
 #include "morphage/model/pca_model.hpp"
+#include "morphage/model/ridge_map.hpp"
 #include "morphage/wrinkle/io/labeled_curves_json.hpp"
 #include "morphage/wrinkle/io/wrinkle_model_io.hpp"
 #include "morphage/wrinkle/wrinkle_appearance.hpp"
@@ -64,6 +67,7 @@ struct AgingModelBuildReport {
   std::map<std::string, double> cvCorrelation;  ///< squared correlation of the chosen SVR per attribute
   std::size_t curves = 0;
   bool synthetic = false;
+  long skullComponents = 0;  ///< 0: no skulls in the population
 };
 
 namespace detail {
@@ -177,8 +181,15 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
   const std::size_t N = faces.size();
   if (N < 5) throw InvalidArgument(popPath + ": need at least 5 faces, got " + std::to_string(N));
   Eigen::MatrixXd X(Eigen::Index(N), 3 * nv), Y(Eigen::Index(N), Eigen::Index(names.size()));
-  bool allTextures = true;
+  bool allTextures = true, allSkulls = pop.find("skull_template") != nullptr;
   for (std::size_t i = 0; i < N; ++i) allTextures = allTextures && faces.at(i).find("texture");
+  for (std::size_t i = 0; i < N; ++i) allSkulls = allSkulls && faces.at(i).find("skull");
+  TriangleMesh<double> skullTmpl;
+  Eigen::MatrixXd K;  // skulls, one per row
+  if (allSkulls) {
+    skullTmpl = readOBJ<double>(file(pop, "skull_template"));
+    K.resize(Eigen::Index(N), 3 * skullTmpl.vertices.rows());
+  }
   Eigen::MatrixXd T;
   if (allTextures) T.resize(Eigen::Index(N), 3 * opt.colorResolution * opt.colorResolution);
   for (std::size_t i = 0; i < N; ++i) {
@@ -195,6 +206,16 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
     const auto row = attrs.find(id);
     if (row == attrs.end()) throw InvalidArgument(file(pop, "attributes") + ": no row for face '" + id + "'");
     for (std::size_t a = 0; a < names.size(); ++a) Y(Eigen::Index(i), Eigen::Index(a)) = row->second[a];
+    if (allSkulls) {
+      const std::string sp = file(f, "skull");
+      const TriangleMesh<double> k = readOBJ<double>(sp);
+      if (k.vertices.rows() != skullTmpl.vertices.rows())
+        throw InvalidArgument(sp + ": " + std::to_string(k.vertices.rows()) + " vertices, the skull template has " +
+                              std::to_string(skullTmpl.vertices.rows()));
+      requireFinite(k.vertices, sp);
+      for (Eigen::Index v = 0; v < k.vertices.rows(); ++v)
+        for (int c = 0; c < 3; ++c) K(Eigen::Index(i), 3 * v + c) = k.vertices(v, c);
+    }
     if (allTextures) T.row(Eigen::Index(i)) = detail::agingTextureVector(readImage(file(f, "texture"), 3), opt.colorResolution).transpose();
     reportProgress(opt.progress, "read population", 0, steps);
   }
@@ -214,6 +235,16 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
     color = PCAModel<double>::build(T, po);
     CC = color.coefficientsOfRows(T);
     rep.colorComponents = long(color.numComponents());
+  }
+  // Face from skull (4.2.3, 6.2): skull PCA and ridge maps between the coefficient spaces.
+  PCAModel<double> skull;
+  RidgeMap<double> skullToFace, faceToSkull;
+  if (allSkulls) {
+    skull = PCAModel<double>::build(K, po);
+    const Eigen::MatrixXd A = skull.coefficientsOfRows(K).transpose(), B = SC.transpose();
+    skullToFace = RidgeMap<double>::fitAuto(A, B);
+    faceToSkull = RidgeMap<double>::fitAuto(B, A);
+    rep.skullComponents = long(skull.numComponents());
   }
   reportProgress(opt.progress, "attribute SVRs", 3, steps);
   std::vector<SVRModel<double>> shapeSvr, colorSvr;
@@ -318,6 +349,26 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
       extra.set("synthetic", rep.synthetic);
       saveWrinkleModel(dir + "/wrinkles", wm, extra);
       meta.set("wrinkles", "wrinkles");
+    }
+    if (allSkulls) {
+      TriangleMesh<double> st = skullTmpl;
+      st.textureFile.clear();
+      writeOBJ(dir + "/skull_template.obj", st);
+      StatismoModel<double> km;
+      km.model = skull;
+      km.points = skullTmpl.vertices;
+      km.cells = skullTmpl.faces.cast<std::int32_t>();
+      writeStatismoModel(dir + "/skull.h5", km, "skull");
+      const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> s2f = skullToFace.matrix(), f2s = faceToSkull.matrix();
+      writeNpy(dir + "/skull_to_face.npy", s2f.data(), {std::size_t(s2f.rows()), std::size_t(s2f.cols())});
+      writeNpy(dir + "/face_to_skull.npy", f2s.data(), {std::size_t(f2s.rows()), std::size_t(f2s.cols())});
+      JsonValue sk = JsonValue::object();
+      sk.set("template", "skull_template.obj");
+      sk.set("model", "skull.h5");
+      sk.set("to_face", "skull_to_face.npy");
+      sk.set("from_face", "face_to_skull.npy");
+      sk.set("note", rep.synthetic ? "SYNTHETIC bone-surface proxy, not real skulls" : "");
+      meta.set("skull", sk);
     }
     meta.set("appearance", app.toJson());
     if (!skin.empty()) {
