@@ -37,6 +37,12 @@ echo "install-deps: all ${#want[@]} packages present"
 # it drives the Debian chromium above and downloads no browser. Only when node and npm are present,
 # and only when node_modules is older than the lock file.
 browser_dir="$(cd "$(dirname "$0")/.." && pwd)/tests/browser"
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  # Machines here ship Node.js; a bare Debian gets its own (puppeteer-core 24 needs Node >= 18).
+  SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO="sudo"
+  echo "install-deps: installing Debian nodejs npm for the browser test"
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends nodejs npm || true
+fi
 if command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1; then
   if [[ "$browser_dir/node_modules/.package-lock.json" -nt "$browser_dir/package-lock.json" ]]; then
     echo "install-deps: tests/browser/node_modules is up to date"
