@@ -29,6 +29,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "command.hpp"
 #include "common.hpp"
 #include "contact_sheet.hpp"
@@ -64,6 +66,14 @@ void runAge(const AgeArgs& a) {
       if (ageName(requested[i]) == ageName(requested[j])) throw morphage::InvalidArgument("--to: age " + ageName(requested[i]) + " given twice");
   if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
     throw morphage::IOError(a.outDir, "exists and is not a directory");
+  {  // the folder (or the nearest existing parent that will hold it) must be writable now
+    std::filesystem::path p = std::filesystem::absolute(a.outDir);
+    while (!std::filesystem::exists(p) && p.has_parent_path() && p != p.parent_path()) p = p.parent_path();
+    if (::access(p.c_str(), W_OK) != 0) throw morphage::IOError(p.string(), "is not writable (for --out-dir " + a.outDir + ")");
+    for (double t : requested)
+      if (std::filesystem::is_directory(a.outDir + "/age_" + ageName(t) + ".obj"))
+        throw morphage::IOError(a.outDir + "/age_" + ageName(t) + ".obj", "is a directory");
+  }
   const morphage::AgingModel model = morphage::AgingModel::load(a.model);
   const morphage::TriangleMesh<double> face = morphage::readOBJ<double>(a.face);
   morphage::Image<std::uint8_t> texture;
