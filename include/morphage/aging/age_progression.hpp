@@ -571,10 +571,10 @@ class AgeProgression {
 
   void renderFrame(AgeFrame& fr, const Image<float>& tex, const Camera& cam) const {
     const int S = opt_.mapSize;
-    // Linear albedo and the three normal maps as samplers.
-    std::vector<float> lin(tex.size());
-    for (std::size_t k = 0; k < tex.size(); ++k) lin[k] = srgbToLinear(tex.data()[k]);
-    const TextureSampler albedo(lin.data(), std::size_t(S), std::size_t(S), 3);
+    // Linear albedo (from the 8-bit texture that is written: a 256-entry sRGB table instead of
+    // a pow per texel) and the three normal maps as samplers.
+    (void)tex;
+    const TextureSampler albedo = TextureSampler::fromImage(fr.texture.view(), true);
     std::vector<TextureSampler> nmaps;
     std::vector<float> ch(std::size_t(S) * std::size_t(S) * 3);
     for (int c = 0; c < 3; ++c) {
