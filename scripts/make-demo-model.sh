@@ -29,7 +29,7 @@ fi
 "$MORPHAGE" wrinkles synth-curves --help >/dev/null 2>&1 ||
   die "'$MORPHAGE' has no 'wrinkles synth-curves' command; rebuild it"
 "$MORPHAGE" aging build-model --help >/dev/null 2>&1 ||
-  die "'$MORPHAGE' has no 'aging build-model' command (not implemented in this build yet); rebuild it or set MORPHAGE"
+  die "'$MORPHAGE' has no 'aging build-model' command (an older build?); rebuild morphage_cli or set MORPHAGE"
 has_modules "$PYTHON" ||
   die "$PYTHON needs numpy, scipy and PIL (scripts/install-deps.sh installs them)"
 

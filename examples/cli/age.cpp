@@ -99,6 +99,7 @@ void runAge(const AgeArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const morphage::AgeProgressionResult res = job.run(face, texture.empty() ? nullptr : &texture, a.age, requested);
   bar.finish();
+  for (std::size_t i = warnings.size(); i < res.warnings.size(); ++i) std::fprintf(stderr, "age: warning: %s\n", res.warnings[i].c_str());
   const double computeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   morphage::AtomicFileSet out;
@@ -116,7 +117,7 @@ void runAge(const AgeArgs& a) {
   rep["wrinkles"] = !a.noWrinkles;
   rep["map_size"] = a.size;
   rep["sampled_wrinkles"] = res.sampledWrinkles;
-  rep["warnings"] = warnings;
+  rep["warnings"] = res.warnings;  // input clamping and sampler shortfalls
   for (const auto& kv : res.startAttributes) rep["start_attributes"][kv.first] = kv.second;
   std::vector<const morphage::Image<std::uint8_t>*> tiles;
   std::vector<std::string> captions;

@@ -201,6 +201,22 @@ TEST_CASE("AgeProgression and AgingModel reject bad input by name", "[aging]") {
   CHECK(used[1] == 50);
   REQUIRE(warnings.size() == 1);
   CHECK_THAT(warnings[0], Catch::Contains("clamped"));
+  // A fit that cannot reach its target fails loudly instead of returning the unchanged face.
+  AgeProgressionOptions stiff = agingSmallOptions();
+  stiff.identityWeight = 1e12;
+  stiff.wrinkles = false;
+  CHECK_THROWS_WITH(AgeProgression(m, stiff).run(face, nullptr, std::nullopt, {75}),
+                    Catch::Contains("did not converge") && Catch::Contains("age"));
+  // The age tolerance is honoured away from its default too.
+  AgeProgressionOptions tight = agingSmallOptions();
+  tight.ageTolerance = 0.02;
+  tight.keepTolerance = 0.001;
+  tight.wrinkles = false;
+  const AgeProgressionResult tr = AgeProgression(m, tight).run(face, nullptr, std::nullopt, {40, 80});
+  for (const auto& f : tr.frames) {
+    CHECK(std::abs(f.predicted - f.target) <= 0.02 + 1e-12);
+    CHECK(std::abs(f.attributes.at("weight") - tr.startAttributes.at("weight")) <= 0.001 * m.attribute("weight").range() + 1e-12);
+  }
   AgeProgressionOptions bad = agingSmallOptions();
   bad.mapSize = 4;
   CHECK_THROWS_AS(AgeProgression(m, bad), InvalidArgument);

@@ -39,8 +39,8 @@ TEST_CASE("faceFromSkull reconstructs a face from its skull and attributes", "[a
   heavier["weight"] = {10.0, true};
   const FaceFromSkullResult h = faceFromSkull(m, skull, heavier);
   CHECK(h.targets.at("weight") == Approx(h.before.at("weight") + 10));
-  CHECK(std::abs(h.attributes.at("weight") - h.targets.at("weight")) < 0.02 * m.attribute("weight").range());
-  CHECK(std::abs(h.attributes.at("age") - h.before.at("age")) < 0.02 * m.attribute("age").range());
+  CHECK(std::abs(h.attributes.at("weight") - h.targets.at("weight")) <= 0.005 * m.attribute("weight").range());
+  CHECK(std::abs(h.attributes.at("age") - h.before.at("age")) <= 0.005 * m.attribute("age").range());
   // Bad input.
   TriangleMesh<double> small = skull;
   small.vertices.conservativeResize(10, 3);
@@ -49,4 +49,9 @@ TEST_CASE("faceFromSkull reconstructs a face from its skull and attributes", "[a
   unknown["height"].value = 170;
   CHECK_THROWS_WITH(faceFromSkull(m, skull, unknown), Catch::Contains("height"));
   CHECK_THROWS_AS(faceFromSkull(m, skull, {}, 0.0), InvalidArgument);
+  // An unreachable target (identity held rigidly) throws rather than returning a wrong face.
+  CHECK_THROWS_WITH(faceFromSkull(m, skull, heavier, 1.0, 1e12), Catch::Contains("did not converge"));
+  // Reached targets meet the documented 0.5 % tolerance, at a tighter one too.
+  const FaceFromSkullResult tight = faceFromSkull(m, skull, heavier, 1.0, 0.1, 0.001);
+  CHECK(std::abs(tight.attributes.at("weight") - tight.targets.at("weight")) <= 0.001 * m.attribute("weight").range());
 }

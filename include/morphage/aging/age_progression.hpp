@@ -42,6 +42,7 @@
 #include <vector>
 
 #include "morphage/aging/aging_model.hpp"
+#include "morphage/aging/detail/attribute_targets.hpp"
 #include "morphage/capture/geometry_map.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/core/parallel_for.hpp"
@@ -174,7 +175,10 @@ class AgeProgression {
     // Texture at S x S (float sRGB in [0, 1]) and the colour model's coefficients.
     Image<float> tex0 = baseTexture(texture, S);
     Eigen::VectorXd betaOrg;
-    if (model_.hasColor) betaOrg = model_.color.coefficients(flattenImage(resample(tex0, model_.colorResolution)));
+    // The colour model's own texture vector (as the builder made it) of the input texture.
+    if (model_.hasColor)
+      betaOrg = model_.color.coefficients(texture && !texture->empty() ? detail::agingTextureVector(*texture, model_.colorResolution)
+                                                                       : flattenImage(resample(tex0, model_.colorResolution)));
 
     // Rasterise the template once.
     GeometryMapOptions gmo;
@@ -194,6 +198,9 @@ class AgeProgression {
       const double z = countQuantile(opt_.seed);
       const auto prog = sampler.sampleNested(targets, opt_.seed, z);
       res.sampledWrinkles = int(prog.oldest.wrinkles.size());
+      if (!prog.oldest.report.reachedCount)  // counts below the count model's draw: say so
+        res.warnings.push_back("the wrinkle sampler placed " + std::to_string(prog.oldest.report.accepted) + " of " +
+                               std::to_string(prog.oldest.report.requested) + " wrinkles for the oldest age (the occurrence map is crowded)");
       Random rng(opt_.seed ^ 0x9e3779b97f4a7c15ULL);
       for (int k = 0; k < res.sampledWrinkles; ++k) strengths.push_back(std::max(0.0, 1.0 + opt_.sigma * rng.normal()));
       const double sx = double(S) / wm.maps.width, sy = double(S) / wm.maps.height;
@@ -326,123 +333,46 @@ class AgeProgression {
     return double(a.shapeSvr.predict(alpha));
   }
 
-  /// The attribute fit of step 1 (shape) or 2 (colour), with the weight escalation.
+  /// The attribute fit of step 1 (shape) or 2 (colour): age set, the others held at their
+  /// value for `org` (attribute models of that space only), with the weight escalation.
   Eigen::VectorXd fitCoefficients(bool color, const Eigen::VectorXd& org, double age, int& rounds) const {
-    const Eigen::Index k = org.size();
-    struct Term { const AgingAttribute* attr; bool svr; double start; };
-    std::vector<Term> terms;
-    for (const auto& at : model_.attributes) {
-      const bool svr = !opt_.linear && (!color || at.hasColorSvr);
-      if (color && !opt_.linear && !at.hasColorSvr) continue;  // no colour SVR for it: not modelled in colour
-      const double start = color ? (svr ? double(at.colorSvr.predict(org)) : double(at.colorLinear.predict(org)))
-                                 : (svr ? double(at.shapeSvr.predict(org)) : double(at.shapeLinear.predict(org)));
-      terms.push_back({&at, svr, start});
-    }
-    const auto value = [&](const Term& t, const Eigen::VectorXd& v) {
-      if (color) return t.svr ? double(t.attr->colorSvr.predict(v)) : double(t.attr->colorLinear.predict(v));
-      return t.svr ? double(t.attr->shapeSvr.predict(v)) : double(t.attr->shapeLinear.predict(v));
-    };
+    std::vector<detail::AgingFitTerm> terms;
     bool hasAge = false;
-    for (const auto& t : terms) hasAge = hasAge || t.attr->name == "age";
-    if (!hasAge) return org;  // nothing models age here (e.g. no colour SVR for age)
-    std::map<std::string, double> w;
-    for (const auto& t : terms) w[t.attr->name] = 1.0;
-    Eigen::VectorXd alpha = org;
-    for (rounds = 1; rounds <= 6; ++rounds) {
-      AttributeFitter f(k);
-      f.setIdentityWeight(opt_.identityWeight);
-      for (const auto& t : terms) {
-        if (t.svr) f.addAttribute(t.attr->name, color ? t.attr->colorSvr : t.attr->shapeSvr);
-        else f.addAttribute(t.attr->name, color ? t.attr->colorLinear : t.attr->shapeLinear);
-        const double unit = 0.01 * t.attr->range();  // residuals in percent of the range
-        const double target = t.attr->name == "age" ? age : t.start;
-        f.setTarget(t.attr->name, target, w[t.attr->name] / (unit * unit));
-      }
-      alpha = f.fit(org, &alpha).alpha;
-      bool ok = true;
-      for (const auto& t : terms) {
-        const double v = value(t, alpha);
-        const bool isAge = t.attr->name == "age";
-        const bool met = isAge ? std::abs(v - age) <= opt_.ageTolerance
-                               : std::abs(v - t.start) <= opt_.keepTolerance * t.attr->range();
-        if (!met) {
-          ok = false;
-          w[t.attr->name] *= 10;
-        }
-      }
-      if (ok) return alpha;
+    for (const auto& at : model_.attributes) {
+      if (color && !opt_.linear && !at.hasColorSvr) continue;  // no colour SVR for it: not modelled in colour
+      detail::AgingFitTerm t;
+      t.name = at.name;
+      t.range = at.range();
+      if (opt_.linear) t.linear = color ? &at.colorLinear : &at.shapeLinear;
+      else t.svr = color ? &at.colorSvr : &at.shapeSvr;
+      const bool isAge = at.name == "age";
+      hasAge = hasAge || isAge;
+      t.target = isAge ? age : t.value(org);
+      t.tolerance = isAge ? opt_.ageTolerance : opt_.keepTolerance * at.range();
+      terms.push_back(t);
     }
-    --rounds;
-    std::string msg = std::string(color ? "colour" : "shape") + " attribute fit for age " + fmt(age) + " did not converge:";
-    for (const auto& t : terms) msg += " " + t.attr->name + " " + fmt(value(t, alpha)) + " (wanted " + fmt(t.attr->name == "age" ? age : t.start) + ")";
-    throw NumericalError(msg);
+    rounds = 0;
+    if (!hasAge) return org;  // nothing models age here (e.g. no colour SVR for age)
+    return detail::agingFitAttributes(terms, org, org, opt_.identityWeight, {},
+                                      std::string(color ? "colour" : "shape") + " attribute fit for age " + fmt(age), rounds);
   }
 
-  static Eigen::VectorXd flatten(const PointMatrix<double>& V) {
-    Eigen::VectorXd x(V.size());
-    for (Eigen::Index i = 0; i < V.rows(); ++i)
-      for (int c = 0; c < 3; ++c) x(3 * i + c) = V(i, c);
-    return x;
-  }
+  // PointMatrix is row-major: its data is the model's x0 y0 z0 x1 ... vector.
+  static Eigen::VectorXd flatten(const PointMatrix<double>& V) { return Eigen::Map<const Eigen::VectorXd>(V.data(), V.size()); }
   static PointMatrix<double> unflatten(const Eigen::VectorXd& x) {
-    PointMatrix<double> V(x.size() / 3, 3);
-    for (Eigen::Index i = 0; i < V.rows(); ++i)
-      for (int c = 0; c < 3; ++c) V(i, c) = x(3 * i + c);
-    return V;
+    return Eigen::Map<const PointMatrix<double>>(x.data(), x.size() / 3, 3);
   }
-  static Eigen::VectorXd flattenImage(const Image<float>& im) {
-    Eigen::VectorXd v(Eigen::Index(im.size()));
-    for (std::size_t k = 0; k < im.size(); ++k) v(Eigen::Index(k)) = im.data()[k];
-    return v;
-  }
+  static Eigen::VectorXd flattenImage(const Image<float>& im) { return detail::agingFlatten(im); }
+  static Image<float> resample(const Image<float>& in, int N) { return detail::agingResample(in, N); }
   static Image<float> unflattenImage(const Eigen::VectorXd& v, int R) {
     Image<float> im{std::size_t(R), std::size_t(R), 3};
     for (std::size_t k = 0; k < im.size(); ++k) im.data()[k] = float(v(Eigen::Index(k)));
     return im;
   }
 
-  /// Area-weighted resampling of a 3-channel image to N x N (box footprint when shrinking,
-  /// bilinear when enlarging).
-  static Image<float> resample(const Image<float>& in, int N) {
-    const std::size_t W = in.width(), H = in.height(), C = in.channels();
-    Image<float> out{std::size_t(N), std::size_t(N), C};
-    const double fx = double(W) / N, fy = double(H) / N;
-    parallel_for<int>(0, N, [&](int y) {
-      for (int x = 0; x < N; ++x) {
-        float* o = &out(std::size_t(x), std::size_t(y), 0);
-        if (fx > 1 || fy > 1) {
-          const int x0 = int(std::floor(x * fx)), x1 = std::max(x0 + 1, int(std::floor((x + 1) * fx)));
-          const int y0 = int(std::floor(y * fy)), y1 = std::max(y0 + 1, int(std::floor((y + 1) * fy)));
-          double acc[4] = {0, 0, 0, 0};
-          int n = 0;
-          for (int yy = y0; yy < std::min<int>(y1, int(H)); ++yy)
-            for (int xx = x0; xx < std::min<int>(x1, int(W)); ++xx, ++n)
-              for (std::size_t c = 0; c < C; ++c) acc[c] += in(std::size_t(xx), std::size_t(yy), c);
-          for (std::size_t c = 0; c < C; ++c) o[c] = float(acc[c] / std::max(n, 1));
-        } else {
-          const double sx = std::clamp((x + 0.5) * fx - 0.5, 0.0, double(W - 1)), sy = std::clamp((y + 0.5) * fy - 0.5, 0.0, double(H - 1));
-          const std::size_t ix = std::size_t(sx), iy = std::size_t(sy);
-          const std::size_t jx = std::min(ix + 1, W - 1), jy = std::min(iy + 1, H - 1);
-          const double tx = sx - double(ix), ty = sy - double(iy);
-          for (std::size_t c = 0; c < C; ++c)
-            o[c] = float((1 - ty) * ((1 - tx) * in(ix, iy, c) + tx * in(jx, iy, c)) + ty * ((1 - tx) * in(ix, jy, c) + tx * in(jx, jy, c)));
-        }
-      }
-    });
-    return out;
-  }
-
   /// The input texture as S x S float RGB, or the colour model's mean, or a flat skin tone.
   Image<float> baseTexture(const Image<std::uint8_t>* texture, int S) const {
-    if (texture && !texture->empty()) {
-      const std::size_t C = texture->channels();
-      if (C != 1 && C != 3 && C != 4) throw InvalidArgument("texture must have 1, 3 or 4 channels, got " + std::to_string(C));
-      Image<float> rgb(texture->width(), texture->height(), 3);
-      for (std::size_t y = 0; y < texture->height(); ++y)
-        for (std::size_t x = 0; x < texture->width(); ++x)
-          for (std::size_t c = 0; c < 3; ++c) rgb(x, y, c) = float((*texture)(x, y, C == 1 ? 0 : c)) / 255.0f;
-      return resample(rgb, S);
-    }
+    if (texture && !texture->empty()) return resample(detail::agingRGB(*texture), S);
     if (model_.hasColor) {
       Image<float> m = unflattenImage(model_.color.mean(), model_.colorResolution);
       Image<float> up = resample(m, S);

@@ -30,12 +30,15 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "morphage/core/error.hpp"
+#include "morphage/core/parallel_for.hpp"
 #include "morphage/geometry/triangle_mesh.hpp"
 #include "morphage/image/image.hpp"
 #include "morphage/io/image_io.hpp"
@@ -52,6 +55,62 @@
 #include "morphage/wrinkle/wrinkle_model.hpp"
 
 namespace morphage {
+
+namespace detail {
+
+/// Area-weighted resampling of a 3-channel image to N x N (box footprint when shrinking,
+/// bilinear when enlarging).
+inline Image<float> agingResample(const Image<float>& in, int N) {
+  const std::size_t W = in.width(), H = in.height(), C = in.channels();
+  Image<float> out{std::size_t(N), std::size_t(N), C};
+  const double fx = double(W) / N, fy = double(H) / N;
+  parallel_for<int>(0, N, [&](int y) {
+    for (int x = 0; x < N; ++x) {
+      float* o = &out(std::size_t(x), std::size_t(y), 0);
+      if (fx > 1 || fy > 1) {
+        const int x0 = int(std::floor(x * fx)), x1 = std::max(x0 + 1, int(std::floor((x + 1) * fx)));
+        const int y0 = int(std::floor(y * fy)), y1 = std::max(y0 + 1, int(std::floor((y + 1) * fy)));
+        double acc[4] = {0, 0, 0, 0};
+        int n = 0;
+        for (int yy = y0; yy < std::min<int>(y1, int(H)); ++yy)
+          for (int xx = x0; xx < std::min<int>(x1, int(W)); ++xx, ++n)
+            for (std::size_t c = 0; c < C; ++c) acc[c] += in(std::size_t(xx), std::size_t(yy), c);
+        for (std::size_t c = 0; c < C; ++c) o[c] = float(acc[c] / std::max(n, 1));
+      } else {
+        const double sx = std::clamp((x + 0.5) * fx - 0.5, 0.0, double(W - 1)), sy = std::clamp((y + 0.5) * fy - 0.5, 0.0, double(H - 1));
+        const std::size_t ix = std::size_t(sx), iy = std::size_t(sy);
+        const std::size_t jx = std::min(ix + 1, W - 1), jy = std::min(iy + 1, H - 1);
+        const double tx = sx - double(ix), ty = sy - double(iy);
+        for (std::size_t c = 0; c < C; ++c)
+          o[c] = float((1 - ty) * ((1 - tx) * in(ix, iy, c) + tx * in(jx, iy, c)) + ty * ((1 - tx) * in(ix, jy, c) + tx * in(jx, jy, c)));
+      }
+    }
+  });
+  return out;
+}
+
+/// An 8-bit texture (1, 3 or 4 channels) as float RGB in [0, 1].
+inline Image<float> agingRGB(const Image<std::uint8_t>& t) {
+  const std::size_t C = t.channels();
+  if (C != 1 && C != 3 && C != 4) throw InvalidArgument("texture must have 1, 3 or 4 channels, got " + std::to_string(C));
+  Image<float> rgb(t.width(), t.height(), 3);
+  for (std::size_t y = 0; y < t.height(); ++y)
+    for (std::size_t x = 0; x < t.width(); ++x)
+      for (std::size_t c = 0; c < 3; ++c) rgb(x, y, c) = float(t(x, y, C == 1 ? 0 : c)) / 255.0f;
+  return rgb;
+}
+
+inline Eigen::VectorXd agingFlatten(const Image<float>& im) {
+  Eigen::VectorXd v(Eigen::Index(im.size()));
+  for (std::size_t k = 0; k < im.size(); ++k) v(Eigen::Index(k)) = im.data()[k];
+  return v;
+}
+
+/// The colour model's data vector of a texture: box-filtered to R x R, RGB in [0, 1], (y, x, c).
+/// The builder and AgeProgression both use it, so a face is projected as the training faces were.
+inline Eigen::VectorXd agingTextureVector(const Image<std::uint8_t>& t, int R) { return agingFlatten(agingResample(agingRGB(t), R)); }
+
+}  // namespace detail
 
 /// One modelled attribute: its training range, its SVR on the shape (and colour) coefficients
 /// and the linear regressors for `--linear`.

@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "morphage/aging/aging_model.hpp"
 #include "morphage/core/atomic_file.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/core/progress.hpp"
@@ -111,24 +112,6 @@ inline std::map<std::string, std::vector<double>> readAttributeCsv(const std::st
     if (!rows.emplace(f[0], v).second) throw ParseError(path, ln, -1, "id '" + f[0] + "' appears twice");
   }
   return rows;
-}
-
-/// Box-filtered RGB texture at R x R as a vector (y, x, c) in [0, 1].
-inline Eigen::VectorXd agingTextureVector(const Image<std::uint8_t>& img, int R) {
-  const std::size_t W = img.width(), H = img.height(), C = img.channels();
-  Eigen::VectorXd v(3 * R * R);
-  for (int y = 0; y < R; ++y)
-    for (int x = 0; x < R; ++x) {
-      const std::size_t x0 = std::size_t(x) * W / std::size_t(R), x1 = std::max(x0 + 1, std::size_t(x + 1) * W / std::size_t(R));
-      const std::size_t y0 = std::size_t(y) * H / std::size_t(R), y1 = std::max(y0 + 1, std::size_t(y + 1) * H / std::size_t(R));
-      double acc[3] = {0, 0, 0};
-      for (std::size_t yy = y0; yy < std::min(y1, H); ++yy)
-        for (std::size_t xx = x0; xx < std::min(x1, W); ++xx)
-          for (std::size_t c = 0; c < 3; ++c) acc[c] += img(xx, yy, C == 1 ? 0 : c);
-      const double n = double((std::min(x1, W) - x0) * (std::min(y1, H) - y0)) * 255.0;
-      for (int c = 0; c < 3; ++c) v(3 * (Eigen::Index(y) * R + x) + c) = acc[c] / n;
-    }
-  return v;
 }
 
 /// nu-SVR with C and gamma chosen by 5-fold cross-validation.

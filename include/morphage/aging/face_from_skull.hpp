@@ -5,7 +5,9 @@
 /// AttributeFitter energy with the skull term lambda_s ||beta - R_fs alpha||^2 (eq. 4.27,
 /// R_fs the ridge map face -> skull), the identity term towards alpha_0, the set attributes at
 /// their targets and the others held at their values for alpha_0. Residuals of the attributes
-/// are counted in percent of their training range, as in AgeProgression.
+/// are counted in percent of their training range, as in AgeProgression; every attribute must
+/// end within `tolerance` (a fraction of its range, default 0.5 %) of its target, or
+/// NumericalError is thrown.
 #pragma once
 
 #include <Eigen/Core>
@@ -14,6 +16,7 @@
 #include <string>
 
 #include "morphage/aging/aging_model.hpp"
+#include "morphage/aging/detail/attribute_targets.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/fitting/attribute_fitter.hpp"
 
@@ -33,12 +36,14 @@ struct FaceFromSkullResult {
   std::map<std::string, double> attributes;  ///< attribute SVRs on alpha
   std::map<std::string, double> targets;     ///< the target used per attribute
   double skullResidual = 0;                  ///< ||beta - R_fs alpha|| (standardised skull units)
+  int fitRounds = 0;                         ///< attribute-fit rounds (0: no targets, alpha = alpha_0)
 };
 
 /// Face of `skull` (a mesh in the model's skull correspondence) with attribute `targets`.
 inline FaceFromSkullResult faceFromSkull(const AgingModel& m, const TriangleMesh<double>& skull,
                                          const std::map<std::string, FaceFromSkullTarget>& targets = {},
-                                         double skullWeight = 1.0, double identityWeight = 0.1) {
+                                         double skullWeight = 1.0, double identityWeight = 0.1,
+                                         double tolerance = 0.005) {
   if (!m.hasSkull) throw InvalidArgument("aging model " + m.directory + " has no skull parts (model.json \"skull\")");
   const Eigen::Index ns = m.skullTemplate.vertices.rows();
   if (skull.vertices.rows() != ns)
@@ -46,39 +51,39 @@ inline FaceFromSkullResult faceFromSkull(const AgingModel& m, const TriangleMesh
                           std::to_string(ns) + ": register it onto the skull template first");
   requireFinite(skull.vertices, "skull vertices");
   if (!(skullWeight > 0 && std::isfinite(skullWeight))) throw InvalidArgument("faceFromSkull: skull weight must be > 0");
+  if (!(tolerance > 0 && std::isfinite(tolerance))) throw InvalidArgument("faceFromSkull: tolerance must be > 0");
   for (const auto& kv : targets) {
     m.attribute(kv.first);  // names an unknown attribute
     if (!std::isfinite(kv.second.value)) throw InvalidArgument("faceFromSkull: target of " + kv.first + " is not finite");
   }
-  Eigen::VectorXd s(3 * ns);
-  for (Eigen::Index v = 0; v < ns; ++v)
-    for (int c = 0; c < 3; ++c) s(3 * v + c) = skull.vertices(v, c);
-  const Eigen::VectorXd beta = m.skull.coefficients(s);
+  // Row-major vertices are the model's x0 y0 z0 x1 ... vector.
+  const Eigen::VectorXd beta = m.skull.coefficients(Eigen::Map<const Eigen::VectorXd>(skull.vertices.data(), skull.vertices.size()));
   FaceFromSkullResult r;
   r.alpha0 = m.skullToFace * beta;
   for (const auto& a : m.attributes) r.before[a.name] = double(a.shapeSvr.predict(r.alpha0));
   r.alpha = r.alpha0;
   if (!targets.empty()) {
-    AttributeFitter f(r.alpha0.size());
-    f.setIdentityWeight(identityWeight);
-    f.setSkullTerm(m.faceToSkull, beta, skullWeight);
+    std::vector<detail::AgingFitTerm> terms;
     for (const auto& a : m.attributes) {
-      f.addAttribute(a.name, a.shapeSvr);
+      detail::AgingFitTerm t;
+      t.name = a.name;
+      t.svr = &a.shapeSvr;
+      t.range = a.range();
       const auto it = targets.find(a.name);
-      const double t = it == targets.end() ? r.before[a.name] : (it->second.relative ? r.before[a.name] + it->second.value : it->second.value);
-      const double unit = 0.01 * a.range();
-      f.setTarget(a.name, t, 1.0 / (unit * unit));
-      r.targets[a.name] = t;
+      t.target = it == targets.end() ? r.before[a.name] : (it->second.relative ? r.before[a.name] + it->second.value : it->second.value);
+      t.tolerance = tolerance * a.range();
+      r.targets[a.name] = t.target;
+      terms.push_back(t);
     }
-    r.alpha = f.fit(r.alpha0).alpha;
+    const auto skullTerm = [&](AttributeFitter& f) { f.setSkullTerm(m.faceToSkull, beta, skullWeight); };
+    r.alpha = detail::agingFitAttributes(terms, r.alpha0, r.alpha0, identityWeight, skullTerm, "face-from-skull attribute fit",
+                                         r.fitRounds);
   }
   for (const auto& a : m.attributes) r.attributes[a.name] = double(a.shapeSvr.predict(r.alpha));
   r.skullResidual = (beta - m.faceToSkull * r.alpha).norm();
   const Eigen::VectorXd x = m.shape.instance(r.alpha);
   r.face = m.templateMesh;
-  r.face.vertices.resize(m.templateMesh.vertices.rows(), 3);
-  for (Eigen::Index v = 0; v < r.face.vertices.rows(); ++v)
-    for (int c = 0; c < 3; ++c) r.face.vertices(v, c) = x(3 * v + c);
+  r.face.vertices = Eigen::Map<const PointMatrix<double>>(x.data(), x.size() / 3, 3);
   r.face.normals.resize(0, 3);
   r.face.colors.resize(0, 3);
   r.face.textureFile.clear();
