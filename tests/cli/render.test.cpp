@@ -16,6 +16,7 @@
 #include <vector>
 #include <sys/wait.h>
 
+#include "support/icosphere.hpp"
 #include "support/test_support.hpp"
 
 namespace {
@@ -34,39 +35,14 @@ std::string renderCliDir(const std::string& name) {
 
 // Icosphere (radius 1) as OBJ with exact normals (vn = position).
 void renderCliWriteSphere(const std::string& path, int levels, bool withNormals = true) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (auto& p : v) p.normalize();
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    const auto m = [&](int a, int b) {
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      const auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back((v[std::size_t(a)] + v[std::size_t(b)]).normalized());
-      return mid[key] = int(v.size()) - 1;
-    };
-    std::vector<std::array<int, 3>> g;
-    for (const auto& x : f) {
-      const int a = m(x[0], x[1]), b = m(x[1], x[2]), c = m(x[2], x[0]);
-      g.push_back({x[0], a, c});
-      g.push_back({x[1], b, a});
-      g.push_back({x[2], c, b});
-      g.push_back({a, b, c});
-    }
-    f.swap(g);
-  }
+  const morphage_test::Icosphere sph = morphage_test::icosphere(levels);
   std::ostringstream o;
   o.precision(17);
-  for (const auto& p : v) o << "v " << p.x() << " " << p.y() << " " << p.z() << "\n";
+  for (Eigen::Index i = 0; i < sph.V.rows(); ++i) o << "v " << sph.V(i, 0) << " " << sph.V(i, 1) << " " << sph.V(i, 2) << "\n";
   if (withNormals)
-    for (const auto& p : v) o << "vn " << p.x() << " " << p.y() << " " << p.z() << "\n";
-  for (const auto& x : f) {
+    for (Eigen::Index i = 0; i < sph.V.rows(); ++i) o << "vn " << sph.V(i, 0) << " " << sph.V(i, 1) << " " << sph.V(i, 2) << "\n";
+  for (Eigen::Index i = 0; i < sph.F.rows(); ++i) {
+    const auto x = sph.F.row(i);
     if (withNormals)
       o << "f " << x[0] + 1 << "//" << x[0] + 1 << " " << x[1] + 1 << "//" << x[1] + 1 << " " << x[2] + 1 << "//" << x[2] + 1 << "\n";
     else

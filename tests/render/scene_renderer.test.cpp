@@ -8,52 +8,13 @@
 #include <map>
 #include <random>
 
+#include "support/icosphere.hpp"
 #include "support/test_support.hpp"
 
 namespace {
 
-struct SceneSphereMesh {
-  morphage::PointMatrix<double> V;
-  morphage::TriangleMatrix F;
-};
-
-// Icosphere of radius 1 around the origin, outward-facing triangles.
-SceneSphereMesh sceneIcosphere(int levels) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
-  for (auto& p : v) p.normalize();
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    const auto midpoint = [&](int a, int b) {
-      const auto key = std::make_pair(std::min(a, b), std::max(a, b));
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back((v[std::size_t(a)] + v[std::size_t(b)]).normalized());
-      mid[key] = int(v.size()) - 1;
-      return int(v.size()) - 1;
-    };
-    std::vector<std::array<int, 3>> g;
-    for (const auto& tri : f) {
-      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
-      g.push_back({tri[0], a, c});
-      g.push_back({tri[1], b, a});
-      g.push_back({tri[2], c, b});
-      g.push_back({a, b, c});
-    }
-    f.swap(g);
-  }
-  SceneSphereMesh m;
-  m.V.resize(Eigen::Index(v.size()), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.V.row(Eigen::Index(i)) = v[i].transpose();
-  m.F.resize(Eigen::Index(f.size()), 3);
-  for (std::size_t i = 0; i < f.size(); ++i) m.F.row(Eigen::Index(i)) << f[i][0], f[i][1], f[i][2];
-  return m;
-}
+using SceneSphereMesh = morphage_test::Icosphere;
+SceneSphereMesh sceneIcosphere(int levels) { return morphage_test::icosphere(levels); }
 
 // The look_at pixel convention, written out independently of Camera: eye on +z looking
 // at the origin, up +y, so right = +x.

@@ -19,6 +19,7 @@
 #include "morphage/aging/detail/attribute_targets.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/fitting/attribute_fitter.hpp"
+#include "morphage/geometry/mesh_arrays.hpp"
 
 namespace morphage {
 
