@@ -304,6 +304,118 @@ TEST_CASE("SceneRenderer::setAlbedo switches texture and material without rebuil
   CHECK_THROWS_WITH(r2.setAlbedo(&tex, mat), Catch::Contains("texture coordinates"));
 }
 
+TEST_CASE("SceneRenderer: the shading image equals a render with the uniform albedo", "[render][scene][albedo]") {
+  const SceneSphereMesh m = sceneIcosphere(3);
+  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> uv(m.V.rows(), 2);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) uv.row(i) << 0.5 + 0.5 * m.V(i, 0), 0.5 + 0.5 * m.V(i, 1);
+  const int T = 32;
+  std::vector<float> stripes(T * T * 3), normals(T * T * 3);
+  for (int y = 0; y < T; ++y)
+    for (int x = 0; x < T; ++x)
+      for (int c = 0; c < 3; ++c) {
+        stripes[std::size_t((y * T + x) * 3 + c)] = ((x / 4 + y / 8 + c) % 2) ? 0.8f : 0.2f;
+        const Eigen::Vector3d n = Eigen::Vector3d(0.3 * std::sin(0.4 * x), 0.2 * std::cos(0.3 * y), 1.0).normalized();
+        normals[std::size_t((y * T + x) * 3 + c)] = float(n(c));
+      }
+  const morphage::TextureSampler tex(stripes.data(), T, T, 3), nmap(normals.data(), T, T, 3);
+  morphage::RenderScene scene;
+  scene.material.brdf = morphage::BRDF::TorranceSparrow;
+  scene.material.specular = 0.3f;
+  scene.lights = {morphage::Light::directional({0.3, 0.5, 1.0}, 1.0f), morphage::Light::point({-1.0, 0.8, 2.5}, 0.6f)};
+  scene.lights[0].size = 4.0;
+  scene.ambient = Eigen::Vector3f(0.05f, 0.06f, 0.07f);
+  scene.background = Eigen::Vector3f(0.1f, 0.2f, 0.3f);
+  scene.environment = std::make_shared<morphage::EnvironmentLight>(morphage::EnvironmentLight::constant({0.1f, 0.15f, 0.2f}));
+  morphage::SceneRenderOptions opt;
+  opt.shadows = morphage::ShadowMode::ShadowMap;
+  opt.supersample = 2;
+  const morphage::Camera cam = morphage::Camera::lookAt({0.3, 0.2, 4}, {0, 0, 0}, {0, 1, 0}, 35.0, 72, 64);
+  for (int perChannel = 0; perChannel < 2; ++perChannel) {
+    morphage::RenderSurface s;
+    s.uvs = uv;
+    s.texture = &tex;
+    s.normalMaps = perChannel ? std::vector<const morphage::TextureSampler*>{&nmap, &nmap, &nmap}
+                              : std::vector<const morphage::TextureSampler*>{&nmap};
+    const auto plainColour = morphage::SceneRenderer(m.V, m.F, s, scene, opt).render(cam);
+    morphage::SceneRenderOptions both = opt;
+    both.shadingImage = true;
+    both.shadingAlbedo = Eigen::Vector3f(0.5f, 0.6f, 0.7f);
+    const auto twoInOne = morphage::SceneRenderer(m.V, m.F, s, scene, both).render(cam);
+    morphage::RenderSurface untextured = s;
+    untextured.texture = nullptr;
+    morphage::RenderScene grey = scene;
+    grey.material.albedo = both.shadingAlbedo;
+    const auto reference = morphage::SceneRenderer(m.V, m.F, untextured, grey, opt).render(cam);
+    REQUIRE(twoInOne.shading.width() == 72);
+    double dColour = 0, dShading = 0, dDiffer = 0;
+    for (std::size_t k = 0; k < reference.color.size(); ++k) {
+      dColour = std::max(dColour, double(std::abs(twoInOne.color.data()[k] - plainColour.color.data()[k])));
+      dShading = std::max(dShading, double(std::abs(twoInOne.shading.data()[k] - reference.color.data()[k])));
+      dDiffer = std::max(dDiffer, double(std::abs(twoInOne.shading.data()[k] - twoInOne.color.data()[k])));
+    }
+    CHECK(dColour == 0.0);
+    CHECK(dShading < 1e-6);
+    CHECK(dDiffer > 0.05);
+  }
+  morphage::SceneRenderOptions bad = opt;
+  bad.shadingAlbedo.y() = std::nanf("");
+  CHECK_THROWS_WITH(morphage::SceneRenderer(m.V, m.F, {}, scene, bad), Catch::Contains("shadingAlbedo"));
+}
+
+TEST_CASE("SceneRenderer: edges-only supersampling matches full supersampling", "[render][scene]") {
+  // Two spheres with different vertex colours, the small one in front of the large one: pixels
+  // on the silhouettes and on the occlusion boundary must be supersampled, smooth interiors
+  // shaded once agree with the average of their samples to second order.
+  const SceneSphereMesh a = sceneIcosphere(4);
+  morphage::PointMatrix<double> V(2 * a.V.rows(), 3);
+  morphage::TriangleMatrix F(2 * a.F.rows(), 3);
+  Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor> colours(V.rows(), 3);
+  for (Eigen::Index i = 0; i < a.V.rows(); ++i) {
+    V.row(i) = a.V.row(i);
+    V.row(a.V.rows() + i) = 0.45 * a.V.row(i) + Eigen::RowVector3d(0.55, 0.25, 1.3);
+    colours.row(i) << 0.8f, 0.3f, 0.2f;
+    colours.row(a.V.rows() + i) << 0.1f, 0.5f, 0.9f;
+  }
+  F.topRows(a.F.rows()) = a.F;
+  F.bottomRows(a.F.rows()) = a.F.array() + int(a.V.rows());
+  morphage::RenderSurface s;
+  s.vertexColors = colours;
+  morphage::RenderScene scene;
+  scene.material.brdf = morphage::BRDF::Phong;
+  scene.material.specular = 0.2f;
+  scene.material.shininess = 20.0f;
+  scene.lights = {morphage::Light::directional({0.4, 0.6, 1.0}, 1.0f)};
+  scene.ambient = Eigen::Vector3f::Constant(0.05f);
+  scene.background = Eigen::Vector3f(0.9f, 0.9f, 0.2f);  // far from both spheres' colours
+  const morphage::Camera cam = morphage::Camera::lookAt({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40.0, 120, 100);
+  for (int k : {2, 3, 4}) {
+    morphage::SceneRenderOptions full;
+    full.supersample = k;
+    full.buffers = true;
+    morphage::SceneRenderOptions edges = full;
+    edges.supersampleEdgesOnly = true;
+    const auto ref = morphage::SceneRenderer(V, F, s, scene, full).render(cam);
+    const auto got = morphage::SceneRenderer(V, F, s, scene, edges).render(cam);
+    const auto aliased = morphage::SceneRenderer(V, F, s, scene, morphage::SceneRenderOptions{}).render(cam);
+    double maxDiff = 0, maxAliased = 0;
+    int edgePixels = 0;
+    for (std::size_t y = 0; y < 100; ++y)
+      for (std::size_t x = 0; x < 120; ++x)
+        for (std::size_t c = 0; c < 3; ++c) {
+          const double d = std::abs(double(got.color(x, y, c)) - double(ref.color(x, y, c)));
+          maxDiff = std::max(maxDiff, d);
+          const double e = std::abs(double(aliased.color(x, y, c)) - double(ref.color(x, y, c)));
+          maxAliased = std::max(maxAliased, e);
+          if (c == 0 && e > 0.05) ++edgePixels;
+        }
+    INFO("supersample " << k);
+    CHECK(maxDiff < 2e-3);    // within half a grey level everywhere, edges included
+    CHECK(maxAliased > 0.2);  // the reference really anti-aliases edges
+    CHECK(edgePixels > 50);
+    CHECK(std::equal(got.coverage.data(), got.coverage.data() + got.coverage.size(), ref.coverage.data()));
+  }
+}
+
 TEST_CASE("SceneRenderer: supersampling averages, constant environment gives pi L albedo", "[render][scene][env]") {
   const SceneSphereMesh m = sceneIcosphere(4);
   SceneAnalyticView view;

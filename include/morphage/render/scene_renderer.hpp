@@ -43,6 +43,7 @@
 
 #include "morphage/core/constants.hpp"
 #include "morphage/core/error.hpp"
+#include "morphage/core/large_buffer.hpp"
 #include "morphage/core/parallel_for.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/geometry/bvh.hpp"
@@ -103,6 +104,15 @@ struct SceneRenderOptions {
   ShadowMapOptions shadowMap;
   int raySamples = 16;           ///< rays per soft light in ShadowMode::RayCast (1..256)
   int supersample = 1;           ///< k x k samples per pixel (1..8)
+  /// With supersample > 1, shade the k x k samples only where a pixel straddles an edge (a
+  /// sample shows background, or the samples' depths spread over more than 1% of the mesh's
+  /// bounding radius); elsewhere shade once at the pixel centre, with the texture level of a
+  /// pixel's footprint. Anti-aliased silhouettes at about the cost of one sample per pixel.
+  bool supersampleEdgesOnly = false;
+  /// Also fill SceneRenderResult::shading: the same render with the uniform albedo
+  /// `shadingAlbedo` instead of the texture or colours (a shading-only picture), in one pass.
+  bool shadingImage = false;
+  Eigen::Vector3f shadingAlbedo = Eigen::Vector3f::Constant(0.62f);
   bool buffers = false;          ///< also fill depth, normal and albedo images
   ProgressCallback progress;     ///< stages; return false to cancel (throws Cancelled)
 };
@@ -110,6 +120,7 @@ struct SceneRenderOptions {
 /// A rendered linear image and optional buffers (W x H).
 struct SceneRenderResult {
   Image<float> color;   ///< 3 channels, linear radiance
+  Image<float> shading; ///< 3 channels, linear radiance with the uniform shading albedo (shadingImage)
   Image<float> depth;   ///< 1 channel camera depth of the centre sample, +inf for background (buffers)
   Image<float> normal;  ///< 3 channels shading normal (green channel's), 0 for background (buffers)
   Image<float> albedo;  ///< 3 channels, 0 for background (buffers)
@@ -225,34 +236,25 @@ public:
         if (a > 0 && uvA > 0) lodBase[std::size_t(t.face)] = float(0.5 * std::log2(uvA / a));
       }
     }
-    const std::size_t ns = std::size_t(SW) * std::size_t(SH);
-    std::vector<float>& depth = scratch_.depth;
-    std::vector<std::int32_t>& face = scratch_.face;
-    std::vector<float>& b1 = scratch_.b1;
-    std::vector<float>& b2 = scratch_.b2;
-    depth.resize(ns);
-    face.resize(ns);
-    b1.resize(ns);
-    b2.resize(ns);
-    parallel_for(0, SH, [&](int y) {
-      const std::size_t a = std::size_t(y) * std::size_t(SW), b = a + std::size_t(SW);
-      std::fill(depth.begin() + std::ptrdiff_t(a), depth.begin() + std::ptrdiff_t(b), std::numeric_limits<float>::infinity());
-      std::fill(face.begin() + std::ptrdiff_t(a), face.begin() + std::ptrdiff_t(b), -1);
-    }, 64);
-    detail::scanConvertTriangles(tris, persp, nearPlane, farPlane, SW, SH, depth.data(),
-                                 [&](std::size_t idx, const detail::RasterTriangle& t, float l0, float l1, float l2,
-                                     float d) {
-                                   float w[3];
-                                   detail::rasterFaceWeights(t, persp, l0, l1, l2, d, w);
-                                   face[idx] = t.face;
-                                   b1[idx] = w[1];
-                                   b2[idx] = w[2];
-                                 });
+    GBuffer& g = scratch_.samples;
+    rasterize(tris, persp, nearPlane, farPlane, SW, SH, g);
+    // Edges-only supersampling: a second G-buffer at the pixel centres.
+    const bool adaptive = options_.supersampleEdgesOnly && k > 1;
+    GBuffer& gc = scratch_.centres;
+    if (adaptive) {
+      const auto projectPixel = [&](const Eigen::Vector3d& p) { return cam.project(p); };
+      rasterize(detail::setupRasterTriangles(V_, F_, projectPixel, persp, nearPlane, farPlane, W, H), persp, nearPlane,
+                farPlane, W, H, gc);
+    }
+    const float depthSpread = float(0.02 * radius_);  // 1% of the bounding box diagonal
+    const float pixelLod = std::log2(float(k));         // a pixel covers k^2 samples
     reportProgress(options_.progress, "shade", 0, std::size_t(H));
     const auto sized = [&](const auto& img, std::size_t ch) {
       return img.width() == std::size_t(W) && img.height() == std::size_t(H) && img.channels() == ch;
     };
+    const bool withShading = options_.shadingImage;
     if (!sized(r.color, 3)) r.color = Image<float>(std::size_t(W), std::size_t(H), 3);
+    if (withShading && !sized(r.shading, 3)) r.shading = Image<float>(std::size_t(W), std::size_t(H), 3);
     if (!sized(r.coverage, 1)) r.coverage = Image<std::uint8_t>(std::size_t(W), std::size_t(H), 1);
     if (options_.buffers) {
       r.depth = Image<float>(std::size_t(W), std::size_t(H), 1, std::numeric_limits<float>::infinity());
@@ -262,38 +264,58 @@ public:
     const int cs = k / 2;  // centre sample
     parallel_for(0, H, [&](int y) {
       for (int x = 0; x < W; ++x) {
-        Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-        r.coverage(std::size_t(x), std::size_t(y)) = 0;
+        const std::size_t px = std::size_t(x), py = std::size_t(y);
+        // Shades G-buffer entry idx into c (and sh); the pixel's buffers take the entry when asked.
+        const auto shadeAt = [&](const GBuffer& b, std::size_t idx, float lodShift, bool toBuffers, Eigen::Vector3f& c,
+                                 Eigen::Vector3f& sh) {
+          Sample s;
+          s.face = b.face[idx];
+          s.w[1] = b.b1[idx];
+          s.w[2] = b.b2[idx];
+          s.w[0] = 1.0f - s.w[1] - s.w[2];
+          s.back = back[std::size_t(s.face)] != 0;
+          s.lodBase = lodBase[std::size_t(s.face)] + lodShift;
+          shade(s, persp, eye, viewAxis, c, withShading ? &sh : nullptr);
+          if (options_.buffers && toBuffers) {
+            r.depth(px, py) = b.depth[idx];
+            for (int ch = 0; ch < 3; ++ch) {
+              r.normal(px, py, std::size_t(ch)) = s.n[1](ch);
+              r.albedo(px, py, std::size_t(ch)) = s.albedo(ch);
+            }
+          }
+        };
+        const auto store = [&](const Eigen::Vector3f& c, const Eigen::Vector3f& sh) {
+          for (int ch = 0; ch < 3; ++ch) {
+            r.color(px, py, std::size_t(ch)) = c(ch);
+            if (withShading) r.shading(px, py, std::size_t(ch)) = sh(ch);
+          }
+        };
+        if (adaptive && interiorPixel(g, gc, x, y, W, SW, k, depthSpread)) {
+          Eigen::Vector3f c, sh;
+          shadeAt(gc, py * std::size_t(W) + px, pixelLod, true, c, sh);
+          r.coverage(px, py) = 255;
+          store(c, sh);
+          continue;
+        }
+        Eigen::Vector3f sum = Eigen::Vector3f::Zero(), sumShading = Eigen::Vector3f::Zero();
+        r.coverage(px, py) = 0;
         for (int sy = 0; sy < k; ++sy)
           for (int sx = 0; sx < k; ++sx) {
             const std::size_t idx = std::size_t(y * k + sy) * std::size_t(SW) + std::size_t(x * k + sx);
-            const std::int32_t f = face[idx];
-            if (f < 0) {
+            if (g.face[idx] < 0) {
               sum += scene_.background;
+              sumShading += scene_.background;
               continue;
             }
-            Sample s;
-            s.face = f;
-            s.w[1] = b1[idx];
-            s.w[2] = b2[idx];
-            s.w[0] = 1.0f - s.w[1] - s.w[2];
-            s.back = back[std::size_t(f)] != 0;
-            s.lodBase = lodBase[std::size_t(f)];
-            const Eigen::Vector3f c = shade(s, persp, eye, viewAxis);
+            const bool centre = sx == cs && sy == cs;
+            Eigen::Vector3f c, sh;
+            shadeAt(g, idx, 0.0f, centre, c, sh);
+            if (centre) r.coverage(px, py) = 255;
             sum += c;
-            if (sx == cs && sy == cs) {
-              r.coverage(std::size_t(x), std::size_t(y)) = 255;
-              if (options_.buffers) {
-                r.depth(std::size_t(x), std::size_t(y)) = depth[idx];
-                for (int ch = 0; ch < 3; ++ch) {
-                  r.normal(std::size_t(x), std::size_t(y), std::size_t(ch)) = s.n[1](ch);
-                  r.albedo(std::size_t(x), std::size_t(y), std::size_t(ch)) = s.albedo(ch);
-                }
-              }
-            }
+            if (withShading) sumShading += sh;
           }
-        sum /= float(k * k);
-        for (int ch = 0; ch < 3; ++ch) r.color(std::size_t(x), std::size_t(y), std::size_t(ch)) = sum(ch);
+        const float inv = 1.0f / float(k * k);
+        store(sum * inv, sumShading * inv);
       }
     }, 4);
     reportProgress(options_.progress, "shade", std::size_t(H), std::size_t(H));
@@ -366,6 +388,8 @@ private:
     if (!scene_.background.allFinite()) throw InvalidArgument("RenderScene: background must be finite");
     if (options_.supersample < 1 || options_.supersample > 8)
       throw InvalidArgument("SceneRenderOptions: supersample must be in 1..8, got " + std::to_string(options_.supersample));
+    if (!options_.shadingAlbedo.allFinite() || (options_.shadingAlbedo.array() < 0).any())
+      throw InvalidArgument("SceneRenderOptions: shadingAlbedo must be finite and >= 0");
     if (options_.raySamples < 1 || options_.raySamples > 256)
       throw InvalidArgument("SceneRenderOptions: raySamples must be in 1..256, got " + std::to_string(options_.raySamples));
   }
@@ -414,7 +438,55 @@ private:
     return float(lit) / float(used);
   }
 
-  Eigen::Vector3f shade(Sample& s, bool persp, const Eigen::Vector3d& eye, const Eigen::Vector3d& viewAxis) const {
+  /// Face id (-1: background), barycentrics 1 and 2, and camera depth per raster position.
+  struct GBuffer {
+    LargeVector<float> depth, b1, b2;
+    LargeVector<std::int32_t> face;
+  };
+
+  static void rasterize(const std::vector<detail::RasterTriangle>& tris, bool persp, double nearPlane, double farPlane,
+                        int W, int H, GBuffer& g) {
+    const std::size_t n = std::size_t(W) * std::size_t(H);
+    g.depth.resize(n);
+    g.face.resize(n);
+    g.b1.resize(n);
+    g.b2.resize(n);
+    parallel_for(0, H, [&](int y) {
+      const std::size_t a = std::size_t(y) * std::size_t(W), b = a + std::size_t(W);
+      std::fill(g.depth.begin() + std::ptrdiff_t(a), g.depth.begin() + std::ptrdiff_t(b), std::numeric_limits<float>::infinity());
+      std::fill(g.face.begin() + std::ptrdiff_t(a), g.face.begin() + std::ptrdiff_t(b), -1);
+    }, 64);
+    detail::scanConvertTriangles(tris, persp, nearPlane, farPlane, W, H, g.depth.data(),
+                                 [&](std::size_t idx, const detail::RasterTriangle& t, float l0, float l1, float l2,
+                                     float d) {
+                                   float w[3];
+                                   detail::rasterFaceWeights(t, persp, l0, l1, l2, d, w);
+                                   g.face[idx] = t.face;
+                                   g.b1[idx] = w[1];
+                                   g.b2[idx] = w[2];
+                                 });
+  }
+
+  /// True when pixel (x, y) lies inside the surface: its centre and all k x k samples show it
+  /// and their depths spread over at most `spread` (no silhouette or occlusion edge).
+  static bool interiorPixel(const GBuffer& g, const GBuffer& gc, int x, int y, int W, int SW, int k, float spread) {
+    const std::size_t c = std::size_t(y) * std::size_t(W) + std::size_t(x);
+    if (gc.face[c] < 0) return false;
+    float lo = gc.depth[c], hi = lo;
+    for (int sy = 0; sy < k; ++sy)
+      for (int sx = 0; sx < k; ++sx) {
+        const std::size_t idx = std::size_t(y * k + sy) * std::size_t(SW) + std::size_t(x * k + sx);
+        if (g.face[idx] < 0) return false;
+        lo = std::min(lo, g.depth[idx]);
+        hi = std::max(hi, g.depth[idx]);
+      }
+    return hi - lo <= spread;
+  }
+
+  /// Radiance of sample s into `color`; with `shading`, also the radiance with the uniform
+  /// shading albedo. Both are albedo (x) diffuse + specular of the same lighting.
+  void shade(Sample& s, bool persp, const Eigen::Vector3d& eye, const Eigen::Vector3d& viewAxis, Eigen::Vector3f& color,
+             Eigen::Vector3f* shading) const {
     const Eigen::Index f = s.face;
     const int i0 = F_(f, 0), i1 = F_(f, 1), i2 = F_(f, 2);
     const Eigen::Vector3d p = double(s.w[0]) * V_.row(i0).transpose() + double(s.w[1]) * V_.row(i1).transpose() +
@@ -464,7 +536,8 @@ private:
       s.n[c] = mn > 1e-12f ? Eigen::Vector3f(sign * m / mn) : n;
     }
     const bool shared = nm <= 1;
-    Eigen::Vector3f out = s.albedo.cwiseProduct(scene_.ambient);
+    // radiance = albedo (x) diffuse + specular, so another albedo reuses the lighting.
+    Eigen::Vector3f diffuse = scene_.ambient, specular = Eigen::Vector3f::Zero();
     const Eigen::Vector3d ngd = ng.cast<double>();
     for (std::size_t li = 0; li < scene_.lights.size(); ++li) {
       const Light& L = scene_.lights[li];
@@ -489,11 +562,16 @@ private:
       if (shared) {
         const float nl = s.n[0].dot(l);
         if (nl > 0) {
-          const float S = specularTerm(mat, s.n[0], l, v);
-          out += E.cwiseProduct(s.albedo * nl + Eigen::Vector3f::Constant(S));
+          diffuse += nl * E;
+          specular += specularTerm(mat, s.n[0], l, v) * E;
         }
       } else {
-        for (int c = 0; c < 3; ++c) out(c) += E(c) * reflectedFactor(mat, s.albedo(c), s.n[c], l, v);
+        for (int c = 0; c < 3; ++c) {
+          const float nl = s.n[c].dot(l);
+          if (!(nl > 0)) continue;
+          diffuse(c) += E(c) * nl;
+          specular(c) += E(c) * specularTerm(mat, s.n[c], l, v);
+        }
       }
     }
     if (scene_.environment) {
@@ -511,15 +589,18 @@ private:
       Eigen::Vector3f e, spec;
       if (shared) {
         envTerms(s.n[0], e, spec);
-        out += s.albedo.cwiseProduct(e) + spec;
+        diffuse += e;
+        specular += spec;
       } else {
         for (int c = 0; c < 3; ++c) {
           envTerms(s.n[c], e, spec);
-          out(c) += s.albedo(c) * e(c) + spec(c);
+          diffuse(c) += e(c);
+          specular(c) += spec(c);
         }
       }
     }
-    return out;
+    color = s.albedo.cwiseProduct(diffuse) + specular;
+    if (shading) *shading = options_.shadingAlbedo.cwiseProduct(diffuse) + specular;
   }
 
   PointMatrix<double> V_;
@@ -535,8 +616,7 @@ private:
   std::vector<ShadowMap> shadowMaps_;
   std::unique_ptr<BVH<double>> bvh_;
   struct Scratch {
-    std::vector<float> depth, b1, b2;
-    std::vector<std::int32_t> face;
+    GBuffer samples, centres;
   };
   mutable Scratch scratch_;
 };
