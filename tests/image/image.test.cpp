@@ -18,7 +18,7 @@ TEST_CASE("Image: interleaved layout and checked access", "[image]") {
   CHECK(img.channels() == 3);
   CHECK(img.stride() == 12);
   CHECK(img.size() == 36);
-  CHECK(img.pixels() == std::vector<std::uint8_t>(36, 7));
+  CHECK(std::vector<std::uint8_t>(img.pixels().begin(), img.pixels().end()) == std::vector<std::uint8_t>(36, 7));
   img(2, 1, 1) = 200;
   CHECK(img.data()[(1 * 4 + 2) * 3 + 1] == 200);  // row-major, channels interleaved
   CHECK(img.row(1)[2 * 3 + 1] == 200);
@@ -75,7 +75,7 @@ TEST_CASE("ImageView: packed, padded and sub-rectangle views", "[image]") {
   // A deep copy of the strided sub-view is tightly packed and converts the type.
   const auto owned = Image<double>::fromView(sub);
   CHECK(owned.stride() == 2);
-  CHECK(owned.pixels() == std::vector<double>{17, -1, 25, 26});
+  CHECK(std::vector<double>(owned.pixels().begin(), owned.pixels().end()) == std::vector<double>{17, -1, 25, 26});
 
   CHECK_THROWS_MATCHES(ImageView<float>(buf.data(), 5, 4, 2, 8), InvalidArgument,
                        Catch::Matchers::Message("ImageView: row stride 8 is smaller than width*channels = 10"));

@@ -170,7 +170,7 @@ TEST_CASE("imageQuilting: deterministic for a seed, any channel count, exact siz
   o.searchLevels = 2;
   CHECK(imageQuilting(in, 77, 53, o).pixels() == imageQuilting(in, 77, 53, o).pixels());
   // every output value comes from the input
-  const std::vector<float>& src = in.pixels();
+  const auto& src = in.pixels();
   for (std::size_t i = 0; i < a.size(); i += 37) CHECK(std::find(src.begin(), src.end(), a.pixels()[i]) != src.end());
 }
 

@@ -1,6 +1,6 @@
 /// \file large_buffer.hpp
 /// Large numeric buffers (occurrence maps, sample matrices, PCA bases: tens to hundreds of MB).
-/// On Linux, buffers of 2 MiB and more are 2 MiB aligned and advised as transparent huge pages:
+/// On Linux, buffers of 2 MiB and more are advised as transparent huge pages (their 2 MiB-aligned interior):
 /// first-touch page faults otherwise dominate building a 512 x 512 x 36 map (measured: zeroing
 /// 75 MB took 0.5 s with 4 KiB pages on a virtual machine, 0.02 s with huge pages). Elsewhere it
 /// is std::allocator's behaviour.
@@ -65,17 +65,13 @@ struct LargeBufferAllocator {
   T* allocate(std::size_t n) {
     if (n > std::size_t(-1) / sizeof(T)) throw std::bad_alloc();
     const std::size_t bytes = n * sizeof(T);
-#if defined(__linux__)
-    if (bytes >= kHuge) {
-      const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
-      void* p = std::aligned_alloc(kHuge, rounded);
-      if (!p) throw std::bad_alloc();
-      ::madvise(p, rounded, MADV_HUGEPAGE);  // advisory: failure only costs speed
-      return static_cast<T*>(p);
-    }
-#endif
+    // Plain malloc (not 2 MiB-aligned allocation): a freed block is then reused by the next
+    // request of its size (an aligned request needs the alignment as slack and skips it, so a
+    // loop over big images grew the heap and page-faulted afresh every round). The 2 MiB-aligned
+    // interior is advised, which is all but two partial huge pages of a big block.
     void* p = std::malloc(bytes ? bytes : 1);
     if (!p) throw std::bad_alloc();
+    if (bytes >= kHuge) adviseHugePages(p, bytes);  // advisory: failure only costs speed
     return static_cast<T*>(p);
   }
   void deallocate(T* p, std::size_t) noexcept { std::free(p); }

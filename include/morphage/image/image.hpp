@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "morphage/core/error.hpp"
+#include "morphage/core/large_buffer.hpp"
 #include "morphage/traits/image_traits.hpp"
 
 namespace morphage {
@@ -98,8 +99,9 @@ public:
   const T* data() const noexcept { return pixels_.data(); }
   T* row(std::size_t y) noexcept { return pixels_.data() + y * stride(); }
   const T* row(std::size_t y) const noexcept { return pixels_.data() + y * stride(); }
-  std::vector<T>& pixels() noexcept { return pixels_; }
-  const std::vector<T>& pixels() const noexcept { return pixels_; }
+  /// The texels (a std::vector whose blocks of 2 MiB and more are huge-page backed).
+  LargeVector<T>& pixels() noexcept { return pixels_; }
+  const LargeVector<T>& pixels() const noexcept { return pixels_; }
 
   T& operator()(std::size_t x, std::size_t y, std::size_t c = 0) noexcept {
     return pixels_[(y * width_ + x) * channels_ + c];
@@ -120,7 +122,7 @@ public:
 
 private:
   std::size_t width_ = 0, height_ = 0, channels_ = 1;
-  std::vector<T> pixels_;
+  LargeVector<T> pixels_;  // huge pages: first-touch faults dominated full-size maps
 };
 
 // --- image_traits for the library's own types ---------------------------------------------

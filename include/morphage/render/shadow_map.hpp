@@ -27,6 +27,7 @@
 #include "morphage/core/error.hpp"
 #include "morphage/geometry/mesh_arrays.hpp"
 #include "morphage/render/camera.hpp"
+#include "morphage/core/large_buffer.hpp"
 #include "morphage/render/detail/triangle_raster.hpp"
 #include "morphage/render/light.hpp"
 
@@ -197,7 +198,7 @@ private:
       const double s = persp ? focal / q.z() : focal;
       return {cx + s * q.x(), cy - s * q.y(), q.z()};
     }
-    std::vector<float> depth;
+    LargeVector<float> depth;  // huge pages: a fresh 2048^2 map page-faulted for ~100 ms
     float minDepth = std::numeric_limits<float>::infinity();
     float at(int x, int y) const {
       if (x < 0 || y < 0 || x >= cam.width || y >= cam.height) return std::numeric_limits<float>::infinity();

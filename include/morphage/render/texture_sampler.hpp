@@ -119,7 +119,7 @@ public:
 private:
   struct Level {
     std::size_t w = 0, h = 0;
-    std::vector<float> texels;
+    LargeVector<float> texels;
   };
 
   void build() {
