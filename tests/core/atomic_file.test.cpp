@@ -1,6 +1,7 @@
 // Atomic writing (core/atomic_file.hpp): single files, sets of files and whole directories are
 // replaced as units; readFileBytes reads only regular files.
 #include <morphage/core/atomic_file.hpp>
+#include <morphage/core/parallel_for.hpp>
 
 #include <filesystem>
 
@@ -41,6 +42,47 @@ TEST_CASE("AtomicFileSet: all files or none; readFileBytes refuses folders and d
   CHECK_THROWS_AS(morphage::readFileBytes(dir), morphage::IOError);
   CHECK_THROWS_AS(morphage::readFileBytes("/dev/zero"), morphage::IOError);
   CHECK_THROWS_AS(morphage::readFileBytes(dir + "/missing"), morphage::IOError);
+}
+
+TEST_CASE("AtomicFileSet::stage writes now, renames at commit, cleans up when not committed", "[core][atomic]") {
+  namespace fs = std::filesystem;
+  const std::string dir = morphage_test::tmpPath("atomic_stage");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto entries = [&] {
+    std::size_t n = 0;
+    for (const auto& e : fs::directory_iterator(dir)) n += e.is_regular_file();
+    return n;
+  };
+  morphage_test::writeTestFile(dir + "/keep.txt", "old");
+  {  // staged from several threads, then abandoned: the temporaries go, the old file stays
+    morphage::AtomicFileSet abandoned;
+    morphage::parallel_for(0, 16, [&](int i) { abandoned.stage(dir + "/f" + std::to_string(i), std::string(1000, char('a' + i))); });
+    abandoned.stage(dir + "/keep.txt", "new");
+    CHECK(entries() == 18);  // 17 temporaries beside keep.txt
+    CHECK_THROWS_AS(abandoned.stage(dir + "/f3", "twice"), morphage::InvalidArgument);
+    CHECK_THROWS_AS(abandoned.stage(dir + "/no/such/folder/x", "x"), morphage::IOError);
+    CHECK(abandoned.size() == 17);  // the failed one is not queued
+  }
+  CHECK(entries() == 1);
+  CHECK(morphage::readFileBytes(dir + "/keep.txt") == "old");
+  {  // staged and queued files commit together
+    morphage::AtomicFileSet set;
+    morphage::parallel_for(0, 8, [&](int i) { set.stage(dir + "/f" + std::to_string(i), std::string(100, char('a' + i))); });
+    set.addBytes(dir + "/keep.txt", "new");
+    set.commit();
+  }
+  CHECK(entries() == 9);
+  CHECK(morphage::readFileBytes(dir + "/f5") == std::string(100, 'f'));
+  CHECK(morphage::readFileBytes(dir + "/keep.txt") == "new");
+  {  // a failing queued writer takes the staged ones down with it
+    morphage::AtomicFileSet set;
+    set.stage(dir + "/f0", "changed");
+    set.add(dir + "/g", [](std::ostream&) { throw morphage::IOError("g", "simulated failure"); });
+    CHECK_THROWS_AS(set.commit(), morphage::IOError);
+  }
+  CHECK(entries() == 9);
+  CHECK(morphage::readFileBytes(dir + "/f0") == std::string(100, 'a'));
 }
 
 TEST_CASE("writeDirectoryAtomically replaces a folder as a whole", "[core][atomic]") {

@@ -12,8 +12,10 @@
 #include <filesystem>
 #include <system_error>
 #include <fstream>
+#include <atomic>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <random>
 #include <string>
 #include <utility>
@@ -23,31 +25,42 @@
 
 namespace morphage {
 
+namespace detail {
+
+/// A unique temporary name next to `path`, so concurrent writers in one folder never collide.
+inline std::string temporaryName(const std::string& path) {
+  static std::atomic<unsigned> counter{0};
+  std::random_device rd;
+  return path + ".tmp" + std::to_string(rd() % 1000000u) + "_" + std::to_string(counter++);
+}
+
+/// Writes `tmp` (the temporary of `path`) by `write`; removes it and rethrows on any failure
+/// (stream failures as IOError naming `path`).
+inline void writeTemporary(const std::string& path, const std::string& tmp,
+                           const std::function<void(std::ostream&)>& write, bool binary) {
+  std::ofstream out(tmp, binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
+  if (!out) throw IOError(path, "cannot create temporary file " + tmp + ": " + std::strerror(errno));
+  try {
+    write(out);
+    out.flush();
+    if (!out) throw IOError(path, "write failed (disk full?)");
+    out.close();
+    if (!out) throw IOError(path, "closing the temporary file failed");
+  } catch (...) {
+    out.close();
+    std::remove(tmp.c_str());
+    throw;
+  }
+}
+
+}  // namespace detail
+
 /// Calls `write(stream)` on a temporary file and renames it to `path` on success. Any exception
 /// from `write` removes the temporary and propagates; stream failures throw IOError.
 inline void writeAtomically(const std::string& path, const std::function<void(std::ostream&)>& write,
                             bool binary = true) {
-  // A unique suffix so concurrent writers of different targets in one folder never collide.
-  std::random_device rd;
-  const std::string tmp = path + ".tmp" + std::to_string(rd() % 1000000u);
-  {
-    std::ofstream out(tmp, binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
-    if (!out) throw IOError(path, "cannot create temporary file " + tmp + ": " + std::strerror(errno));
-    try {
-      write(out);
-      out.flush();
-      if (!out) throw IOError(path, "write failed (disk full?)");
-    } catch (...) {
-      out.close();
-      std::remove(tmp.c_str());
-      throw;
-    }
-    out.close();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw IOError(path, "closing the temporary file failed");
-    }
-  }
+  const std::string tmp = detail::temporaryName(path);
+  detail::writeTemporary(path, tmp, write, binary);
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string reason = std::strerror(errno);
     std::remove(tmp.c_str());
@@ -87,11 +100,42 @@ inline std::string readFileBytes(const std::string& path) {
 /// a long computation runs.
 class AtomicFileSet {
 public:
+  AtomicFileSet() = default;
+  AtomicFileSet(const AtomicFileSet&) = delete;
+  AtomicFileSet& operator=(const AtomicFileSet&) = delete;
+  /// A set that was never committed removes the temporaries stage() wrote.
+  ~AtomicFileSet() {
+    for (const auto& e : entries_)
+      if (!e.staged.empty()) std::remove(e.staged.c_str());
+  }
+
   /// Queues `path`, written by `write` at commit().
   void add(const std::string& path, std::function<void(std::ostream&)> write, bool binary = true) {
-    for (const auto& e : entries_)
-      if (e.path == path) throw InvalidArgument("AtomicFileSet: " + path + " is written twice");
-    entries_.push_back({path, std::move(write), binary});
+    std::lock_guard<std::mutex> lock(mutex_);
+    requireNew(path);
+    entries_.push_back({path, std::move(write), binary, std::string()});
+  }
+  /// Writes `bytes` to the temporary of `path` now (so they need not stay in memory) and
+  /// renames it into place at commit() with the rest. Safe to call from several threads.
+  /// Throws IOError (nothing of it left behind) when the temporary cannot be written.
+  void stage(const std::string& path, const std::string& bytes) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      requireNew(path);
+      entries_.push_back({path, nullptr, true, std::string()});
+    }
+    const std::string tmp = detail::temporaryName(path);
+    try {
+      detail::writeTemporary(path, tmp, [&](std::ostream& o) { o.write(bytes.data(), std::streamsize(bytes.size())); }, true);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (std::size_t i = 0; i < entries_.size(); ++i)
+        if (entries_[i].path == path) entries_.erase(entries_.begin() + std::ptrdiff_t(i));
+      throw;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& e : entries_)
+      if (e.path == path) e.staged = tmp;
   }
   /// Queues `path` with the given bytes.
   void addBytes(const std::string& path, std::string bytes) {
@@ -109,29 +153,31 @@ public:
   }
   /// Writes all queued files as a unit (see the class comment); the set is empty afterwards.
   void commit() {
-    for (const auto& e : entries_) checkWritable(e.path);
+    std::lock_guard<std::mutex> lock(mutex_);
     std::vector<std::string> temps;
     auto cleanup = [&] {
       for (const auto& t : temps) std::remove(t.c_str());
+      for (const auto& e : entries_)
+        if (!e.staged.empty()) std::remove(e.staged.c_str());
+      entries_.clear();
     };
-    std::random_device rd;
     try {
+      for (const auto& e : entries_) checkWritable(e.path);
       for (const auto& e : entries_) {
-        const std::string tmp = e.path + ".tmp" + std::to_string(rd() % 1000000u);
-        std::ofstream out(tmp, e.binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
-        if (!out) throw IOError(e.path, "cannot create temporary file " + tmp + ": " + std::strerror(errno));
+        if (!e.staged.empty()) {
+          temps.push_back(e.staged);
+          continue;
+        }
+        if (!e.write) throw IOError(e.path, "was staged but its temporary file was never written");
+        const std::string tmp = detail::temporaryName(e.path);
         temps.push_back(tmp);
-        e.write(out);
-        out.flush();
-        if (!out) throw IOError(e.path, "write failed (disk full?)");
-        out.close();
-        if (!out) throw IOError(e.path, "closing the temporary file failed");
+        detail::writeTemporary(e.path, tmp, e.write, e.binary);
       }
     } catch (...) {
       cleanup();
-      entries_.clear();
       throw;
     }
+    for (auto& e : entries_) e.staged.clear();  // owned by `temps` from here
     for (std::size_t i = 0; i < entries_.size(); ++i)
       if (std::rename(temps[i].c_str(), entries_[i].path.c_str()) != 0) {
         const std::string reason = std::strerror(errno);
@@ -149,8 +195,15 @@ private:
     std::string path;
     std::function<void(std::ostream&)> write;
     bool binary;
+    std::string staged;  ///< temporary already written by stage()
   };
+
+  void requireNew(const std::string& path) const {
+    for (const auto& e : entries_)
+      if (e.path == path) throw InvalidArgument("AtomicFileSet: " + path + " is written twice");
+  }
   std::vector<Entry> entries_;
+  mutable std::mutex mutex_;
 };
 
 /// Writes a whole directory as a unit: `write(tmp)` fills a fresh temporary folder next to
