@@ -277,9 +277,9 @@ MaskedMap<Scalar> normalMapFromGeometry(const Image<Scalar>& positions, const Im
       if (!defined(x, y)) continue;
       const bool xl = defined(x - 1, y), xr = defined(x + 1, y), yu = defined(x, y - 1), yd = defined(x, y + 1);
       if (!(xl || xr) || !(yu || yd)) continue;
+      // Written in place (no per-texel allocation) and cleared again if a group degenerates.
       bool ok = true;
-      Eigen::VectorXd n(static_cast<Eigen::Index>(C));
-      for (std::size_t g = 0; g < C; g += 3) {
+      for (std::size_t g = 0; g < C && ok; g += 3) {
         auto P = [&](long long px, long long py) {
           return Eigen::Vector3d(double(positions(std::size_t(px), std::size_t(py), g)),
                                  double(positions(std::size_t(px), std::size_t(py), g + 1)),
@@ -291,15 +291,14 @@ MaskedMap<Scalar> normalMapFromGeometry(const Image<Scalar>& positions, const Im
         const Eigen::Vector3d dv = (yu ? P(x, y - 1) : P(x, y)) - (yd ? P(x, y + 1) : P(x, y));
         Eigen::Vector3d c = du.cross(dv);
         const double len = c.norm();
-        if (!(len > 0) || !std::isfinite(len)) {
-          ok = false;
-          break;
-        }
-        c /= len;
-        n.segment<3>(long(g)) = c;
+        ok = len > 0 && std::isfinite(len);
+        if (ok)
+          for (std::size_t k = 0; k < 3; ++k) out.values(std::size_t(x), std::size_t(y), g + k) = Scalar(c(long(k)) / len);
       }
-      if (!ok) continue;
-      for (std::size_t k = 0; k < C; ++k) out.values(std::size_t(x), std::size_t(y), k) = Scalar(n(long(k)));
+      if (!ok) {
+        for (std::size_t k = 0; k < C; ++k) out.values(std::size_t(x), std::size_t(y), k) = Scalar(0);
+        continue;
+      }
       out.mask(std::size_t(x), std::size_t(y)) = 255;
     }
   });

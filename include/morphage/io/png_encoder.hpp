@@ -228,12 +228,6 @@ inline void putChunk(std::string& png, const char* type, const std::string& payl
   putBE32(png, crc32(reinterpret_cast<const unsigned char*>(png.data()) + start, png.size() - start));
 }
 
-inline int paeth(int a, int b, int c) {
-  const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
-  if (pa <= pb && pa <= pc) return a;
-  return pb <= pc ? b : c;
-}
-
 /// How the filtered rows are deflated.
 enum class PngDeflate { Stored, Best, Fast };
 
@@ -254,58 +248,50 @@ std::string encodePNG(const ImageView<const T>& img, PngDeflate deflate = PngDef
   if (rowBytes + 1 > std::size_t(std::numeric_limits<int>::max()) / h)
     throw InvalidArgument("writePNG: image of " + std::to_string(w) + "x" + std::to_string(h) + " too large");
   std::string raw(h * (rowBytes + 1), '\0');
-  std::string cur(rowBytes, '\0'), prev(rowBytes, '\0'), trial(rowBytes, '\0'), best(rowBytes, '\0');
+  std::vector<unsigned char> cur(rowBytes), prev(rowBytes, 0), filtered(5 * rowBytes);
   for (std::size_t y = 0; y < h; ++y) {
     const T* src = img.row(y);
     for (std::size_t i = 0; i < w * c; ++i) {
       if (bps == 1) {
-        cur[i] = char(src[i]);
+        cur[i] = static_cast<unsigned char>(src[i]);
       } else {  // PNG stores 16-bit samples big-endian
-        cur[2 * i] = char((unsigned(src[i]) >> 8) & 0xFF);
-        cur[2 * i + 1] = char(unsigned(src[i]) & 0xFF);
+        cur[2 * i] = static_cast<unsigned char>((unsigned(src[i]) >> 8) & 0xFF);
+        cur[2 * i + 1] = static_cast<unsigned char>(unsigned(src[i]) & 0xFF);
       }
     }
+    // All five filters in one pass over the row (each byte and its neighbours read once); the
+    // first with the least sum of |filtered byte as signed| wins. On row 0 Up equals None and
+    // Paeth equals Sub, and ties keep the earlier filter.
+    const unsigned char* X = cur.data();
+    const unsigned char* B = prev.data();
+    unsigned char *F0 = filtered.data(), *F1 = F0 + rowBytes, *F2 = F1 + rowBytes, *F3 = F2 + rowBytes, *F4 = F3 + rowBytes;
+    std::uint64_t score[5] = {0, 0, 0, 0, 0};
+    const auto cost = [](unsigned v) { return v < 128 ? v : 256 - v; };
+    const auto filterByte = [&](std::size_t i, int xa, int xc) {
+      const int x = X[i], b = B[i];
+      const int pa = std::abs(b - xc), pb = std::abs(xa - xc), pc = std::abs(xa + b - 2 * xc);
+      const int pred = (pa <= pb && pa <= pc) ? xa : (pb <= pc ? b : xc);
+      const unsigned f0 = unsigned(x), f1 = unsigned(x - xa) & 0xFFu, f2 = unsigned(x - b) & 0xFFu,
+                     f3 = unsigned(x - ((xa + b) >> 1)) & 0xFFu, f4 = unsigned(x - pred) & 0xFFu;
+      F0[i] = static_cast<unsigned char>(f0);
+      F1[i] = static_cast<unsigned char>(f1);
+      F2[i] = static_cast<unsigned char>(f2);
+      F3[i] = static_cast<unsigned char>(f3);
+      F4[i] = static_cast<unsigned char>(f4);
+      score[0] += cost(f0);
+      score[1] += cost(f1);
+      score[2] += cost(f2);
+      score[3] += cost(f3);
+      score[4] += cost(f4);
+    };
+    const std::size_t k0 = std::min(bpp, rowBytes);
+    for (std::size_t i = 0; i < k0; ++i) filterByte(i, 0, 0);  // no left neighbour: a = c = 0
+    for (std::size_t i = k0; i < rowBytes; ++i) filterByte(i, X[i - bpp], B[i - bpp]);
     int bestFilter = 0;
-    std::uint64_t bestScore = std::numeric_limits<std::uint64_t>::max();
-    const unsigned char* X = reinterpret_cast<const unsigned char*>(cur.data());
-    const unsigned char* B = reinterpret_cast<const unsigned char*>(prev.data());
-    unsigned char* O = reinterpret_cast<unsigned char*>(&trial[0]);
-    for (int f = 0; f < 5; ++f) {
-      if (y == 0 && (f == 2 || f == 4)) continue;  // same as Sub/None on the first row
-      // One tight loop per filter (the first bpp bytes have no left neighbour: a = c = 0).
-      const std::size_t k0 = std::min(bpp, rowBytes);
-      switch (f) {
-        case 0: std::memcpy(O, X, rowBytes); break;
-        case 1:
-          for (std::size_t i = 0; i < k0; ++i) O[i] = X[i];
-          for (std::size_t i = k0; i < rowBytes; ++i) O[i] = (unsigned char)(X[i] - X[i - bpp]);
-          break;
-        case 2:
-          for (std::size_t i = 0; i < rowBytes; ++i) O[i] = (unsigned char)(X[i] - B[i]);
-          break;
-        case 3:
-          for (std::size_t i = 0; i < k0; ++i) O[i] = (unsigned char)(X[i] - (B[i] >> 1));
-          for (std::size_t i = k0; i < rowBytes; ++i) O[i] = (unsigned char)(X[i] - ((X[i - bpp] + B[i]) >> 1));
-          break;
-        default:
-          for (std::size_t i = 0; i < k0; ++i) O[i] = (unsigned char)(X[i] - B[i]);  // paeth(0, b, 0) = b
-          for (std::size_t i = k0; i < rowBytes; ++i) O[i] = (unsigned char)(X[i] - paeth(X[i - bpp], B[i], B[i - bpp]));
-          break;
-      }
-      std::uint64_t score = 0;
-      for (std::size_t i = 0; i < rowBytes; ++i) {
-        const unsigned v = O[i];
-        score += v < 128 ? v : 256 - v;
-      }
-      if (score < bestScore) {
-        bestScore = score;
-        bestFilter = f;
-        best.swap(trial);
-        O = reinterpret_cast<unsigned char*>(&trial[0]);
-      }
-    }
+    for (int f = 1; f < 5; ++f)
+      if (score[f] < score[bestFilter]) bestFilter = f;
     raw[y * (rowBytes + 1)] = char(bestFilter);
-    std::memcpy(&raw[y * (rowBytes + 1) + 1], best.data(), rowBytes);
+    std::memcpy(&raw[y * (rowBytes + 1) + 1], filtered.data() + std::size_t(bestFilter) * rowBytes, rowBytes);
     prev.swap(cur);
   }
   std::string idat;
