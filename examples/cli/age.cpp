@@ -22,6 +22,7 @@
 
 #include <chrono>
 #include <functional>
+#include <future>
 #include <map>
 #include <cstdio>
 #include <memory>
@@ -91,19 +92,70 @@ void runAge(const AgeArgs& a) {
                 "age: " + std::to_string(requested.size()) + " ages at " + std::to_string(a.size) + "^2");
   ProgressBar bar("age");
   opt.progress = bar.callback();
-  const morphage::AgeProgression job(model, opt);
   std::vector<std::string> warnings;
-  job.checkInputs(face, requested, &warnings);
+  morphage::AgeProgression(model, opt).checkInputs(face, requested, &warnings);
   for (const auto& w : warnings) std::fprintf(stderr, "age: warning: %s\n", w.c_str());
+
+  // Each frame's files are encoded and staged by a helper thread while the next age is
+  // computed (the aging leaves a core idle in its serial parts), and the frame's maps are
+  // released: memory stays at two frames' worth. Nothing is renamed into place before every
+  // file is written (AtomicFileSet); a failed run removes the staged temporaries and the output
+  // folder if this run created it.
+  const std::string dir = a.outDir + "/";
+  const bool createdDir = !std::filesystem::exists(a.outDir);
+  makeDirectory(a.outDir);
+  struct RemoveIfCreated {
+    std::string dir;
+    bool armed;
+    ~RemoveIfCreated() {
+      std::error_code ec;
+      if (armed) std::filesystem::remove(dir, ec);  // only an empty folder is removed
+    }
+  } folderGuard{a.outDir, createdDir};
+  morphage::AtomicFileSet out;  // destroyed (its temporaries removed) before folderGuard
+  std::vector<ProgressionFrame> pageFrames;
+  std::future<void> encoding;   // destroyed first: waits for the helper thread
+  opt.onFrame = [&](morphage::AgeFrame& f) {
+    if (encoding.valid()) encoding.get();  // one frame in flight; rethrows its error
+    auto maps = std::make_shared<morphage::AgeFrame>();
+    maps->target = f.target;
+    maps->mesh = std::move(f.mesh);
+    maps->texture = std::move(f.texture);
+    maps->displacement = std::move(f.displacement);
+    maps->normals = std::move(f.normals);
+    maps->render = f.render;  // the frame keeps its renders for the contact sheet
+    maps->shading = f.shading;
+    f.mesh = {};
+    f.texture = {};
+    f.displacement = {};
+    f.normals = {};
+    encoding = std::async(std::launch::async, [&out, &pageFrames, maps, p = dir + "age_" + ageName(f.target)] {
+      const morphage::AgeFrame& m = *maps;
+      const std::string render = morphage::encodePNG(m.render.view()), shading = morphage::encodePNG(m.shading.view());
+      out.stage(p + "_render.png", render);
+      out.stage(p + "_shading.png", shading);
+      pageFrames.push_back({m.target, render, shading});  // also inlined into progression.html
+      out.stage(p + ".obj", morphage::encodeOBJ(m.mesh));
+      out.stage(p + "_texture.png", morphage::encodePNGFast(m.texture.view()));
+      out.stage(p + "_displacement.npy", morphage::encodeNpy(m.displacement.data(), {m.displacement.height(), m.displacement.width(), 3}));
+      const char* ch = "rgb";
+      for (std::size_t c = 0; c < 3; ++c) {
+        const morphage::Image<float>& nm = m.normals[c];
+        morphage::Image<std::uint8_t> n(nm.width(), nm.height(), 3);
+        for (std::size_t k = 0; k < n.size(); ++k) n.data()[k] = std::uint8_t(127.5f * (nm.data()[k] + 1.0f) + 0.5f);
+        out.stage(p + "_normals_" + std::string(1, ch[c]) + ".png", morphage::encodePNGFast(n.view()));
+      }
+    });
+  };
+  const morphage::AgeProgression job(model, opt);
 
   const auto t0 = std::chrono::steady_clock::now();
   const morphage::AgeProgressionResult res = job.run(face, texture.empty() ? nullptr : &texture, a.age, requested);
+  const double computeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (encoding.valid()) encoding.get();
   bar.finish();
   for (std::size_t i = warnings.size(); i < res.warnings.size(); ++i) std::fprintf(stderr, "age: warning: %s\n", res.warnings[i].c_str());
-  const double computeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  morphage::AtomicFileSet out;
-  const std::string dir = a.outDir + "/";
   nlohmann::json rep;
   rep["model"] = a.model;
   rep["face"] = a.face;
@@ -121,28 +173,7 @@ void runAge(const AgeArgs& a) {
   for (const auto& kv : res.startAttributes) rep["start_attributes"][kv.first] = kv.second;
   std::vector<const morphage::Image<std::uint8_t>*> tiles;
   std::vector<std::string> captions;
-  // Every file's bytes are made in parallel (PNG deflate dominates), then added in order.
-  std::vector<std::pair<std::string, std::function<std::string()>>> jobs;
-  std::vector<std::size_t> renderJob;  // index of each frame's render job (its shading job follows)
   for (const morphage::AgeFrame& f : res.frames) {
-    const std::string p = dir + "age_" + ageName(f.target);
-    jobs.emplace_back(p + ".obj", [&f] { return morphage::encodeOBJ(f.mesh); });
-    jobs.emplace_back(p + "_texture.png", [&f] { return morphage::encodePNGFast(f.texture.view()); });
-    jobs.emplace_back(p + "_displacement.npy", [&f] {
-      return morphage::encodeNpy(f.displacement.data(), {f.displacement.height(), f.displacement.width(), 3});
-    });
-    const char* ch = "rgb";
-    for (int c = 0; c < 3; ++c)
-      jobs.emplace_back(p + "_normals_" + std::string(1, ch[c]) + ".png", [&f, c] {
-        morphage::Image<std::uint8_t> n(f.normals.width(), f.normals.height(), 3);
-        for (std::size_t k = 0; k < n.width() * n.height(); ++k)
-          for (int j = 0; j < 3; ++j)
-            n.data()[3 * k + std::size_t(j)] = std::uint8_t(std::lround(127.5f * (f.normals.data()[9 * k + std::size_t(3 * c + j)] + 1.0f)));
-        return morphage::encodePNGFast(n.view());
-      });
-    renderJob.push_back(jobs.size());
-    jobs.emplace_back(p + "_render.png", [&f] { return morphage::encodePNG(f.render.view()); });
-    jobs.emplace_back(p + "_shading.png", [&f] { return morphage::encodePNG(f.shading.view()); });
     tiles.push_back(&f.render);
     captions.push_back("age " + ageName(f.target));
     nlohmann::json j;
@@ -158,23 +189,17 @@ void runAge(const AgeArgs& a) {
     for (const auto& kv : f.colorAttributes) j["color_attributes"][kv.first] = kv.second;
     rep["ages"].push_back(j);
   }
-  std::vector<std::string> bytes(jobs.size());
-  morphage::parallel_for<std::size_t>(0, jobs.size(), [&](std::size_t i) { bytes[i] = jobs[i].second(); });
-  std::vector<ProgressionFrame> frames;
-  for (std::size_t i = 0; i < res.frames.size(); ++i)
-    frames.push_back({res.frames[i].target, bytes[renderJob[i]], bytes[renderJob[i] + 1]});
-  for (std::size_t i = 0; i < jobs.size(); ++i) out.addBytes(jobs[i].first, std::move(bytes[i]));
   const std::string footer = model.synthetic ? "synthetic model - not measured data" : "";
   const morphage::Image<std::uint8_t> sheet = contactSheet(tiles, captions, std::min(512, a.renderSize), footer);
   out.addBytes(dir + "progression.png", morphage::encodePNG(sheet.view()));
   out.addBytes(dir + "progression.html",
-               progressionHtml(frames, "morphage age progression: " + std::filesystem::path(a.face).filename().string(),
+               progressionHtml(pageFrames, "morphage age progression: " + std::filesystem::path(a.face).filename().string(),
                                model.synthetic ? "Synthetic aging model (generated faces, not measured data)." : "Aging model: " + a.model));
-  rep["compute_seconds"] = computeSeconds;
+  rep["compute_seconds"] = computeSeconds;  // the aging (the first frames' files are written meanwhile)
   rep["encode_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - computeSeconds;
   out.addBytes(dir + "report.json", rep.dump(2) + "\n");
-  makeDirectory(a.outDir);
   out.commit();
+  folderGuard.armed = false;
   std::fprintf(stderr, "age: %zu ages from %.1f%s -> %s\n", res.frames.size(), res.startAge,
                res.startAgeEstimated ? " (estimated)" : "", a.outDir.c_str());
   for (const auto& f : res.frames)

@@ -9,10 +9,14 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <limits>
 #include <new>
 
 #include <fcntl.h>
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "command.hpp"
 #include "common.hpp"
@@ -28,6 +32,13 @@ extern "C" int blas_thread_shutdown_(void) __attribute__((weak));
 int main(int argc, char** argv) {
 #if defined(MORPHAGE_USE_BLAS) && defined(__GNUC__)
   if (blas_thread_shutdown_) blas_thread_shutdown_();
+#endif
+#if defined(__GLIBC__)
+  // The jobs allocate and free images of tens to hundreds of MB at every stage. glibc maps each
+  // large block afresh and unmaps it when freed, so every reuse page-faults anew (measured: 40 %
+  // of `age` at 2048^2). Keep freed memory in the heap for the next stage instead.
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
 #endif
   CLI::App app{"morphage: statistical 3D face modeling and aging simulation"};
   app.set_version_flag("--version", std::string("morphage ") + morphage::versionString());

@@ -11,6 +11,9 @@
 #include <omp.h>
 #endif
 
+#include <numeric>
+#include <algorithm>
+#include <functional>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -95,7 +98,7 @@ TEST_CASE("AgeProgression reaches the target ages, keeps weight and nests the wr
     CHECK(std::abs(double(m.attribute("weight").shapeSvr.predict(a)) - r.startAttributes.at("weight")) <= 0.005 * wRange + 1e-9);
     CHECK(f.texture.width() == 128);
     CHECK(f.displacement.channels() == 3);
-    CHECK(f.normals.channels() == 9);
+    for (const auto& nm : f.normals) CHECK((nm.width() == 128 && nm.channels() == 3));
     CHECK(f.render.width() == 64);
     CHECK(f.expectedWrinkles == Approx(m.wrinkles.count.mean(targets[i])));
     if (i > 0) {
@@ -117,6 +120,45 @@ TEST_CASE("AgeProgression reaches the target ages, keeps weight and nests the wr
   const Eigen::VectorXd inSpan = m.shape.basis() * (m.shape.basis().transpose() * d);
   CHECK((d - inSpan).norm() <= 1e-8 * (1 + d.norm()));
   CHECK(d.norm() > 0.1);  // and it moved
+}
+
+TEST_CASE("AgeProgression: successive renders change locally, not by a global brightness shift", "[aging]") {
+  const AgingModel& m = agingTestModel();
+  const TriangleMesh<double> face = readOBJ<double>(tmpPath("aging_pop/meshes/p012.obj"));
+  const Image<std::uint8_t> tex = readImage(tmpPath("aging_pop/textures/p012.png"));
+  AgeProgressionOptions o = agingSmallOptions();
+  o.mapSize = 256;
+  o.renderSize = 160;
+  const AgeProgressionResult r = AgeProgression(m, o).run(face, &tex, 30.0, {45, 60, 75});
+  for (std::size_t i = 1; i < r.frames.size(); ++i)
+    for (int shadingOnly = 0; shadingOnly < 2; ++shadingOnly) {
+      const Image<std::uint8_t>& a = shadingOnly ? r.frames[i - 1].shading : r.frames[i - 1].render;
+      const Image<std::uint8_t>& b = shadingOnly ? r.frames[i].shading : r.frames[i].render;
+      // Per-pixel change (sum over channels) on pixels that show the face in either render.
+      std::vector<double> change;
+      double signedSum = 0;
+      for (std::size_t y = 0; y < a.height(); ++y)
+        for (std::size_t x = 0; x < a.width(); ++x) {
+          int d = 0, lum = 0;
+          for (std::size_t c = 0; c < 3; ++c) {
+            d += int(b(x, y, c)) - int(a(x, y, c));
+            lum += int(a(x, y, c)) + int(b(x, y, c));
+          }
+          if (lum < 6 * 12) continue;  // background in both
+          change.push_back(std::abs(double(d)));
+          signedSum += double(d);
+        }
+      REQUIRE(change.size() > 1000);
+      std::sort(change.begin(), change.end(), std::greater<double>());
+      const double total = std::accumulate(change.begin(), change.end(), 0.0);
+      const double top = std::accumulate(change.begin(), change.begin() + std::ptrdiff_t(change.size() / 5), 0.0);
+      INFO("ages " << r.frames[i - 1].target << " -> " << r.frames[i].target << (shadingOnly ? " shading" : " textured")
+                   << ": top 20% of pixels hold " << top / total << " of the change, mean signed / mean abs "
+                   << signedSum / total);
+      CHECK(total / double(change.size()) > 0.5);  // the renders really differ
+      CHECK(top / total > 0.6);                    // concentrated (a uniform shift gives 0.2)
+      CHECK(std::abs(signedSum) / total < 0.5);    // not one global brightening or darkening
+    }
 }
 
 TEST_CASE("AgeProgression is deterministic for a seed at any thread count", "[aging]") {
@@ -145,7 +187,9 @@ TEST_CASE("AgeProgression is deterministic for a seed at any thread count", "[ag
     CHECK(std::equal(a.frames[i].texture.data(), a.frames[i].texture.data() + a.frames[i].texture.size(), b.frames[i].texture.data()));
     CHECK(std::equal(a.frames[i].render.data(), a.frames[i].render.data() + a.frames[i].render.size(), b.frames[i].render.data()));
     CHECK(std::equal(a.frames[i].shading.data(), a.frames[i].shading.data() + a.frames[i].shading.size(), b.frames[i].shading.data()));
-    CHECK(std::equal(a.frames[i].normals.data(), a.frames[i].normals.data() + a.frames[i].normals.size(), b.frames[i].normals.data()));
+    for (std::size_t c = 0; c < 3; ++c)
+      CHECK(std::equal(a.frames[i].normals[c].data(), a.frames[i].normals[c].data() + a.frames[i].normals[c].size(),
+                       b.frames[i].normals[c].data()));
     CHECK(a.frames[i].wrinkleIds == b.frames[i].wrinkleIds);
   }
   // Another seed draws other wrinkles.

@@ -32,9 +32,11 @@
 #include <Eigen/Core>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -61,6 +63,24 @@
 namespace morphage {
 
 /// Settings of an age progression.
+/// One aged face.
+struct AgeFrame {
+  double target = 0;                        ///< requested age (after clamping)
+  double predicted = 0;                     ///< the age SVR on the output shape
+  std::map<std::string, double> attributes; ///< every attribute's SVR prediction on the output
+  std::map<std::string, double> colorAttributes;  ///< colour-model predictions (when present)
+  TriangleMesh<double> mesh;                ///< aged shape, template faces and UVs
+  Image<std::uint8_t> texture;              ///< S x S RGB, sRGB
+  Image<float> displacement;                ///< S x S x 3 (r, g, b), model units
+  std::array<Image<float>, 3> normals;      ///< S x S x 3 each: the r, g, b normal maps
+  Image<std::uint8_t> render, shading;      ///< renderSize^2 RGB, sRGB
+  std::vector<int> wrinkleIds;              ///< indices into the oldest constellation
+  double expectedWrinkles = 0;              ///< the count model's mean m(a)
+  int fitRounds = 0;                        ///< attribute-fit rounds (weights raised per round)
+  double seconds = 0;
+  std::map<std::string, double> stageSeconds;  ///< fit, colour, wrinkles, normals, render
+};
+
 struct AgeProgressionOptions {
   bool linear = false;            ///< attribute vectors (linear regressors) instead of the SVRs
   bool wrinkles = true;           ///< synthesize wrinkles (needs a wrinkle model)
@@ -73,6 +93,10 @@ struct AgeProgressionOptions {
   double ageTolerance = 0.3;      ///< years
   double keepTolerance = 0.005;   ///< fraction of an attribute's range
   ProgressCallback progress;
+  /// Called with each finished frame, in target order, before the next age starts. It may move
+  /// out or clear the frame's big members (maps, mesh): what it leaves is what run() returns,
+  /// so a consumer that writes each frame at once keeps memory at one frame's worth.
+  std::function<void(AgeFrame&)> onFrame;
 
   void validate() const {
     if (mapSize < 16 || mapSize > 8192) throw InvalidArgument("AgeProgression: map size must be in 16..8192, got " + std::to_string(mapSize));
@@ -84,23 +108,6 @@ struct AgeProgressionOptions {
   }
 };
 
-/// One aged face.
-struct AgeFrame {
-  double target = 0;                        ///< requested age (after clamping)
-  double predicted = 0;                     ///< the age SVR on the output shape
-  std::map<std::string, double> attributes; ///< every attribute's SVR prediction on the output
-  std::map<std::string, double> colorAttributes;  ///< colour-model predictions (when present)
-  TriangleMesh<double> mesh;                ///< aged shape, template faces and UVs
-  Image<std::uint8_t> texture;              ///< S x S RGB, sRGB
-  Image<float> displacement;                ///< S x S x 3 (r, g, b), model units
-  Image<float> normals;                     ///< S x S x 9: the r, g, b normal maps
-  Image<std::uint8_t> render, shading;      ///< renderSize^2 RGB, sRGB
-  std::vector<int> wrinkleIds;              ///< indices into the oldest constellation
-  double expectedWrinkles = 0;              ///< the count model's mean m(a)
-  int fitRounds = 0;                        ///< attribute-fit rounds (weights raised per round)
-  double seconds = 0;
-  std::map<std::string, double> stageSeconds;  ///< fit, colour, wrinkles, normals, render
-};
 
 /// The whole progression.
 struct AgeProgressionResult {
@@ -288,6 +295,7 @@ class AgeProgression {
       renderFrame(fr, tex, cam);
       stageDone("render");
       fr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (opt_.onFrame) opt_.onFrame(fr);
       res.frames.push_back(std::move(fr));
     }
     reportProgress(opt_.progress, "done", totalStages, totalStages);
@@ -418,7 +426,7 @@ class AgeProgression {
   static Image<std::uint8_t> toBytes(const Image<float>& im) {
     Image<std::uint8_t> out(im.width(), im.height(), im.channels());
     for (std::size_t k = 0; k < im.size(); ++k)
-      out.data()[k] = std::uint8_t(std::lround(255.0f * std::clamp(im.data()[k], 0.0f, 1.0f)));
+      out.data()[k] = std::uint8_t(255.0f * std::clamp(im.data()[k], 0.0f, 1.0f) + 0.5f);
     return out;
   }
 
@@ -446,16 +454,17 @@ class AgeProgression {
     return src;
   }
 
-  /// Normal maps (9 channels: r, g, b groups) of the aged positions displaced along the aged
-  /// normals, eq. 5.16. Texels without a normal take their nearest defined texel's (`fill`,
-  /// from nearestDefined of the geometry map's mask), else the interpolated vertex normal, so
-  /// filtering across UV seams never meets zeros.
-  static Image<float> displacedNormals(const GeometryMap<float>& gm, const std::vector<std::int32_t>& fill,
-                                       const TriangleMesh<double>& mesh, const Image<float>& D, int S) {
+  /// Normal maps (r, g, b) of the aged positions displaced along the aged normals, eq. 5.16,
+  /// one channel's displacement at a time. Texels without a normal take their nearest defined
+  /// texel's (`fill`, from nearestDefined of the geometry map's mask), else the interpolated
+  /// vertex normal, so filtering across UV seams never meets zeros.
+  static std::array<Image<float>, 3> displacedNormals(const GeometryMap<float>& gm, const std::vector<std::int32_t>& fill,
+                                                      const TriangleMesh<double>& mesh, const Image<float>& D, int S) {
     const PointMatrix<double> N = vertexNormals(mesh);
     const auto& F = mesh.faces;
     const std::size_t SS = std::size_t(S) * std::size_t(S);
-    Image<float> P{std::size_t(S), std::size_t(S), 9};
+    // Aged position and unit normal per covered texel.
+    Image<float> pos{std::size_t(S), std::size_t(S), 3};
     Image<float> base{std::size_t(S), std::size_t(S), 3};
     parallel_for<int>(0, S, [&](int y) {
       for (int x = 0; x < S; ++x) {
@@ -469,34 +478,41 @@ class AgeProgression {
         }
         const double len = n.norm();
         if (len > 0) n /= len;
-        for (int j = 0; j < 3; ++j) base(std::size_t(x), std::size_t(y), std::size_t(j)) = float(n(j));
-        for (int c = 0; c < 3; ++c) {
-          const Eigen::Vector3d q = p + double(D(std::size_t(x), std::size_t(y), std::size_t(c))) * n;
-          for (int j = 0; j < 3; ++j) P(std::size_t(x), std::size_t(y), std::size_t(3 * c + j)) = float(q(j));
+        for (int j = 0; j < 3; ++j) {
+          pos(std::size_t(x), std::size_t(y), std::size_t(j)) = float(p(j));
+          base(std::size_t(x), std::size_t(y), std::size_t(j)) = float(n(j));
         }
       }
     });
-    MaskedMap<float> nm = normalMapFromGeometry(P, gm.mask);
-    float* V = nm.values.data();
-    const std::uint8_t* M = nm.mask.data();
-    parallel_for<std::size_t>(0, SS, [&](std::size_t t) {
-      if (M[t]) return;
-      const std::int32_t s = fill[t];
-      for (int c = 0; c < 3; ++c) {
-        float* v = V + 9 * t + 3 * std::size_t(c);
+    std::array<Image<float>, 3> maps;
+    Image<float> P{std::size_t(S), std::size_t(S), 3};
+    for (int c = 0; c < 3; ++c) {
+      const float* p0 = pos.data();
+      const float* n0 = base.data();
+      parallel_for<std::size_t>(0, SS, [&](std::size_t t) {
+        const float d = D.data()[3 * t + std::size_t(c)];
+        for (std::size_t j = 0; j < 3; ++j) P.data()[3 * t + j] = p0[3 * t + j] + d * n0[3 * t + j];
+      }, std::size_t(1) << 14);
+      MaskedMap<float> nm = normalMapFromGeometry(P, gm.mask);
+      float* V = nm.values.data();
+      const std::uint8_t* M = nm.mask.data();
+      parallel_for<std::size_t>(0, SS, [&](std::size_t t) {
+        if (M[t]) return;
+        const std::int32_t s = fill[t];
+        float* v = V + 3 * t;
         if (s >= 0 && M[std::size_t(s)]) {
-          for (int j = 0; j < 3; ++j) v[j] = V[9 * std::size_t(s) + 3 * std::size_t(c) + std::size_t(j)];
+          for (std::size_t j = 0; j < 3; ++j) v[j] = V[3 * std::size_t(s) + j];
         } else {
-          const std::size_t b = 3 * (s >= 0 ? std::size_t(s) : t);
-          const float* n = base.data() + b;
+          const float* n = n0 + 3 * (s >= 0 ? std::size_t(s) : t);
           const bool ok = n[0] != 0 || n[1] != 0 || n[2] != 0;
           v[0] = ok ? n[0] : 0.0f;
           v[1] = ok ? n[1] : 0.0f;
           v[2] = ok ? n[2] : 1.0f;
         }
-      }
-    }, std::size_t(4096));
-    return std::move(nm.values);
+      }, std::size_t(4096));
+      maps[std::size_t(c)] = std::move(nm.values);
+    }
+    return maps;
   }
 
   void renderFrame(AgeFrame& fr, const Image<float>& tex, const Camera& cam) const {
@@ -506,12 +522,7 @@ class AgeProgression {
     (void)tex;
     const TextureSampler albedo = TextureSampler::fromImage(fr.texture.view(), true);
     std::vector<TextureSampler> nmaps;
-    std::vector<float> ch(std::size_t(S) * std::size_t(S) * 3);
-    for (int c = 0; c < 3; ++c) {
-      for (std::size_t k = 0; k < std::size_t(S) * std::size_t(S); ++k)
-        for (int j = 0; j < 3; ++j) ch[3 * k + std::size_t(j)] = fr.normals.data()[9 * k + std::size_t(3 * c + j)];
-      nmaps.emplace_back(ch.data(), std::size_t(S), std::size_t(S), 3);
-    }
+    for (int c = 0; c < 3; ++c) nmaps.emplace_back(fr.normals[std::size_t(c)].data(), std::size_t(S), std::size_t(S), 3);
     RenderSurface surf;
     surf.uvs = fr.mesh.uvs;
     for (const auto& n : nmaps) surf.normalMaps.push_back(&n);
@@ -530,10 +541,17 @@ class AgeProgression {
     scene.material.roughness = 0.35f;
     SceneRenderOptions ro;
     ro.shadows = ShadowMode::ShadowMap;
-    ro.supersample = 2;  // smooth silhouettes; about 0.5 s of the per-age time at 1024^2
+    // 2 x 2 samples where a pixel straddles a silhouette, one elsewhere; the shading-only
+    // picture (grey albedo, same normals, lights and shadows) comes from the same pass.
+    ro.supersample = 2;
+    ro.supersampleEdgesOnly = true;
+    ro.shadingImage = true;
+    ro.shadingAlbedo = Eigen::Vector3f(0.62f, 0.62f, 0.62f);
     const auto toSrgb = [](const Image<float>& c) {
       Image<std::uint8_t> out(c.width(), c.height(), 3);
-      for (std::size_t k = 0; k < c.size(); ++k) out.data()[k] = std::uint8_t(std::lround(255.0f * linearToSrgb(c.data()[k])));
+      parallel_for<std::size_t>(0, c.size(), [&](std::size_t k) {
+        out.data()[k] = std::uint8_t(255.0f * linearToSrgb(c.data()[k]) + 0.5f);
+      }, std::size_t(1) << 14);
       return out;
     };
     surf.texture = &albedo;
@@ -541,11 +559,7 @@ class AgeProgression {
     SceneRenderResult out;
     renderer.render(cam, out);
     fr.render = toSrgb(out.color);
-    Material grey = scene.material;
-    grey.albedo = Eigen::Vector3f(0.62f, 0.62f, 0.62f);
-    renderer.setAlbedo(nullptr, grey);  // same normals, lights and shadow maps
-    renderer.render(cam, out);
-    fr.shading = toSrgb(out.color);
+    fr.shading = toSrgb(out.shading);
   }
 
   const AgingModel& model_;
