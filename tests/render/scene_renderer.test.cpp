@@ -397,21 +397,36 @@ TEST_CASE("SceneRenderer: edges-only supersampling matches full supersampling", 
     const auto ref = morphage::SceneRenderer(V, F, s, scene, full).render(cam);
     const auto got = morphage::SceneRenderer(V, F, s, scene, edges).render(cam);
     const auto aliased = morphage::SceneRenderer(V, F, s, scene, morphage::SceneRenderOptions{}).render(cam);
-    double maxDiff = 0, maxAliased = 0;
-    int edgePixels = 0;
+    // Edge pixels (where the aliased render is off by more than 0.05: silhouettes and the
+    // occlusion boundary) must be supersampled exactly as the full path does; elsewhere the
+    // centre sample differs from the sample mean only by the curvature of the shading (largest
+    // at the light's terminator, where max(0, n.l) has a kink).
+    double maxEdge = 0, maxInterior = 0, sumInterior = 0, maxAliased = 0;
+    int edgePixels = 0, interiorPixels = 0;
     for (std::size_t y = 0; y < 100; ++y)
-      for (std::size_t x = 0; x < 120; ++x)
+      for (std::size_t x = 0; x < 120; ++x) {
+        double e = 0, d = 0;
         for (std::size_t c = 0; c < 3; ++c) {
-          const double d = std::abs(double(got.color(x, y, c)) - double(ref.color(x, y, c)));
-          maxDiff = std::max(maxDiff, d);
-          const double e = std::abs(double(aliased.color(x, y, c)) - double(ref.color(x, y, c)));
-          maxAliased = std::max(maxAliased, e);
-          if (c == 0 && e > 0.05) ++edgePixels;
+          e = std::max(e, std::abs(double(aliased.color(x, y, c)) - double(ref.color(x, y, c))));
+          d = std::max(d, std::abs(double(got.color(x, y, c)) - double(ref.color(x, y, c))));
         }
-    INFO("supersample " << k);
-    CHECK(maxDiff < 2e-3);    // within half a grey level everywhere, edges included
-    CHECK(maxAliased > 0.2);  // the reference really anti-aliases edges
-    CHECK(edgePixels > 50);
+        maxAliased = std::max(maxAliased, e);
+        if (e > 0.05) {
+          ++edgePixels;
+          maxEdge = std::max(maxEdge, d);
+        } else {
+          ++interiorPixels;
+          maxInterior = std::max(maxInterior, d);
+          sumInterior += d;
+        }
+      }
+    INFO("supersample " << k << ": " << edgePixels << " edge pixels, worst " << maxEdge << "; interior worst "
+                        << maxInterior << ", mean " << sumInterior / interiorPixels);
+    CHECK(edgePixels > 50);   // the reference really anti-aliases edges
+    CHECK(maxAliased > 0.2);
+    CHECK(maxEdge < 1e-6);    // edges: the same k x k samples
+    CHECK(maxInterior < 0.02);
+    CHECK(sumInterior / interiorPixels < 2e-4);
     CHECK(std::equal(got.coverage.data(), got.coverage.data() + got.coverage.size(), ref.coverage.data()));
   }
 }
