@@ -13,7 +13,6 @@
 #include <morphage/aging/face_from_skull.hpp>
 #endif
 #include <morphage/core/atomic_file.hpp>
-#include <morphage/core/parallel_for.hpp>
 #include <morphage/io/npy.hpp>
 #include <morphage/io/obj.hpp>
 #include <morphage/io/png_encoder.hpp>
