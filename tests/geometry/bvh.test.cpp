@@ -2,6 +2,7 @@
 #include <morphage/core/random.hpp>
 #include <morphage/geometry/bvh.hpp>
 #include <morphage/geometry/bounding_box.hpp>
+#include <morphage/geometry/normals.hpp>
 
 #include <cmath>
 
@@ -210,4 +211,108 @@ TEST_CASE("BVH on the canonical face mesh equals brute force", "[geometry][bvh][
   compareWithBruteForce<double>(m, 4000, 21, &hits);
   CHECK(hits > 500);
   compareWithBruteForce<float>(m.cast<float>(), 2000, 22, &hits);
+}
+
+namespace {
+
+/// Every query path against brute force on one mesh: the wide float-box traversal with its
+/// float triangle prefilter (intersect, occluded), and the binary S-precision traversal.
+template <class S>
+std::size_t compareAllPaths(const BVH<S>& bvh, const std::vector<Ray<S>>& rays) {
+  std::size_t nh = 0;
+  for (const auto& ray : rays) {
+    const auto b = bvh.intersectBruteForce(ray);
+    const auto a = bvh.intersect(ray);
+    const auto c = bvh.intersectBinary(ray);
+    REQUIRE(a.face == b.face);
+    REQUIRE(c.face == b.face);
+    if (b.hit()) {
+      REQUIRE(a.t == b.t);
+      REQUIRE(a.u == b.u);
+      REQUIRE(a.v == b.v);
+      ++nh;
+    }
+    REQUIRE(bvh.occluded(ray) == b.hit());
+    REQUIRE(bvh.occludedBinary(ray) == b.hit());
+  }
+  return nh;
+}
+
+}  // namespace
+
+TEST_CASE("BVH wide traversal is exact over origins, scales and directions a user may pass", "[geometry][bvh]") {
+  // The float boxes and the float triangle prefilter carry margins scaled by the scene's and the
+  // origin's magnitude; sweep what stresses them: a scene far from the origin (float spacing
+  // comparable to the triangles), tiny and huge scenes, eyes a million radii away, directions with
+  // zero, subnormal-small and huge components, tMin cuts, shadow rays leaving the surface; scenes
+  // of 1e-12 (no float triangle prefilter) and 1e-25 (the binary path).
+  struct Case {
+    double radius, offset, originScale;
+  };
+  const Case cases[] = {{1, 0, 2},   {1, 3e5, 2},  {1e-3, 1e3, 3}, {1e-6, 0, 2},   {1e6, -2e6, 2},
+                        {1, 0, 1e6}, {10, 50, 1e3}, {1e-12, 0, 2}, {1e-25, 0, 2}};
+  std::uint64_t seed = 100;
+  for (const Case& cs : cases) {
+    auto mesh = morphage_test::torus<double>(48, 24);
+    for (Eigen::Index i = 0; i < mesh.vertices.rows(); ++i)
+      mesh.vertices.row(i) = (mesh.vertices.row(i) * cs.radius).array() + Eigen::RowVector3d(cs.offset, -0.5 * cs.offset, 0.25 * cs.offset).array();
+    const BVH<double> bvh(mesh);
+    REQUIRE(bvh.numWideNodes() > 1);
+    Random r(++seed);
+    const Eigen::Vector3d c = Eigen::Vector3d(cs.offset, -0.5 * cs.offset, 0.25 * cs.offset);
+    std::vector<Ray<double>> rays;
+    for (int i = 0; i < 3000; ++i) {
+      Ray<double> ray;
+      const Eigen::Vector3d o = c + cs.originScale * cs.radius * Eigen::Vector3d(r.uniform(-1, 1), r.uniform(-1, 1), r.uniform(-1, 1));
+      const Eigen::Vector3d t = c + 0.9 * cs.radius * Eigen::Vector3d(r.uniform(-1, 1), r.uniform(-1, 1), r.uniform(-0.3, 0.3));
+      Eigen::Vector3d d = t - o;
+      switch (i % 6) {
+        case 1: d = randomUnit<double>(r); break;
+        case 2: d.setZero(); d(i % 3) = (i & 8) ? -1.0 : 1.0; break;          // axis-parallel (zero components)
+        case 3: d(i % 3) *= 1e-33; break;                                       // one component far below float range
+        case 4: d *= 1e-25; break;                                              // tiny direction (t in other units)
+        case 5: d *= 1e25; break;                                               // huge direction
+        default: {
+          // Every other one aims exactly at a vertex or an edge midpoint: hits on shared
+          // boundaries, where the float prefilter's and the boxes' margins matter.
+          if ((i / 6) % 2) break;
+          const Eigen::Index f = Eigen::Index(r.uniformInt(std::uint64_t(mesh.faces.rows())));
+          const Eigen::Vector3d a = mesh.vertices.row(mesh.faces(f, 0)).transpose(), b = mesh.vertices.row(mesh.faces(f, 1)).transpose();
+          d = ((i / 12) % 2 ? a : 0.5 * (a + b)) - o;
+          break;
+        }
+      }
+      ray.origin = o;
+      ray.direction = d;
+      if (i % 7 == 0) ray.tMin = 0.3 * (t - o).norm() / d.norm();
+      rays.push_back(ray);
+    }
+    // Shadow rays from the surface, as the renderer casts them.
+    const auto FN = faceNormals(mesh.vertices, mesh.faces);
+    for (int i = 0; i < 1000; ++i) {
+      const Eigen::Index f = Eigen::Index(r.uniformInt(std::uint64_t(mesh.faces.rows())));
+      const Eigen::Vector3d p = (mesh.vertices.row(mesh.faces(f, 0)) + mesh.vertices.row(mesh.faces(f, 1)) +
+                                 mesh.vertices.row(mesh.faces(f, 2))).transpose() / 3.0;
+      const Eigen::Vector3d l = randomUnit<double>(r);
+      const Eigen::Vector3d n = FN.row(f).transpose();
+      Ray<double> ray;
+      ray.origin = p + (n.dot(l) >= 0 ? 1.0 : -1.0) * 1e-6 * cs.radius * n;
+      ray.direction = l;
+      ray.tMin = 1e-7 * cs.radius;
+      rays.push_back(ray);
+    }
+    INFO("radius " << cs.radius << ", offset " << cs.offset << ", origins within " << cs.originScale << " radii");
+    const std::size_t hits = compareAllPaths(bvh, rays);
+    CHECK(hits > 400);
+  }
+  // Coordinates beyond single precision take the binary S-precision path, still exact.
+  auto big = morphage_test::uvSphere<double>(20, 40);
+  big.vertices *= 1e36;
+  const BVH<double> bvhBig(big);
+  CHECK(compareAllPaths(bvhBig, randomRays<double>(boundingBox(big), 500, 31)) > 100);
+  // Float meshes too.
+  const auto tf = morphage_test::torus<float>(40, 20);
+  auto shifted = tf;
+  shifted.vertices.col(0).array() += 300.0f;
+  CHECK(compareAllPaths(BVH<float>(shifted), randomRays<float>(boundingBox(shifted), 3000, 32)) > 500);
 }
