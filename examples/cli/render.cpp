@@ -1,7 +1,8 @@
 // `morphage render`: the thesis renderer (5.7) on a mesh: texture, one or three object-space
 // normal maps, Lambert / Blinn-Phong / Torrance-Sparrow, lights and soft shadows from a scene
 // file (or a default portrait light), an equirectangular environment, supersampling; writes
-// 8-bit sRGB PNG and optionally the linear float image (.npy H x W x 3 float32, or .hdr).
+// 8-bit sRGB PNG and optionally the linear float image (.npy H x W x 3 float32, or .hdr) and the
+// depth, normal and albedo buffers (.npy).
 // Cameras: the scene's look_at, an entry of the cameras JSON (OpenCV or Tsai, lens distortion
 // applied by resampling an undistorted pinhole render), or framing the mesh from +z.
 #include <morphage/capture/camera_model.hpp>
@@ -32,7 +33,7 @@ namespace morphage_cli {
 namespace {
 
 struct RenderArgs {
-  std::string mesh, texture, normalMap, scene, brdf, env, size, out, outFloat;
+  std::string mesh, texture, normalMap, scene, brdf, env, size, out, outFloat, outDepth, outNormals, outAlbedo;
   std::vector<std::string> normalMaps;
   bool shadows = false, rayShadows = false, png16 = false;
   int supersample = 1;
@@ -130,6 +131,13 @@ void runRender(const RenderArgs& a) {
       throw morphage::InvalidArgument("render: --out-float must be a .npy or .hdr file, got '" + a.outFloat + "'");
     morphage::AtomicFileSet::checkWritable(a.outFloat);
   }
+  for (const auto* b : {&a.outDepth, &a.outNormals, &a.outAlbedo})
+    if (!b->empty()) {
+      if (lowerExtension(*b) != ".npy")
+        throw morphage::InvalidArgument("render: the depth, normal and albedo buffers are written as .npy, got '" + *b + "'");
+      morphage::AtomicFileSet::checkWritable(*b);
+    }
+  const bool wantBuffers = !a.outDepth.empty() || !a.outNormals.empty() || !a.outAlbedo.empty();
   if (a.supersample < 1 || a.supersample > 8)
     throw morphage::InvalidArgument("render: --supersample must be in 1..8, got " + std::to_string(a.supersample));
   if (!a.normalMaps.empty() && a.normalMaps.size() != 3)
@@ -225,6 +233,7 @@ void runRender(const RenderArgs& a) {
   opt.shadows = desc.shadows;
   opt.shadowMap.resolution = desc.shadowMapSize;
   opt.supersample = a.supersample;
+  opt.buffers = wantBuffers;
   ProgressBar bar("render");
   opt.progress = bar.callback();
   const int W = size.empty() ? 1024 : size[0], H = size.empty() ? 1024 : size[1];
@@ -232,8 +241,13 @@ void runRender(const RenderArgs& a) {
                 "x" + std::to_string(H));
 
   const auto t0 = std::chrono::steady_clock::now();
-  morphage::Image<float> color;
+  morphage::Image<float> color, depth, normal, albedo;
   std::string cameraText;
+  const auto takeBuffers = [&](morphage::SceneRenderResult& r) {
+    depth = std::move(r.depth);
+    normal = std::move(r.normal);
+    albedo = std::move(r.albedo);
+  };
   const auto checkEye = [&](const Eigen::Vector3d& eye) {
     if (renderInsideMesh(bvh, eye, radius))
       throw morphage::InvalidArgument("render: the camera (eye at " + std::to_string(eye.x()) + ", " +
@@ -266,7 +280,9 @@ void runRender(const RenderArgs& a) {
     }
     const morphage::SceneRenderer renderer(V, F, surface, desc.scene, opt);
     if (direct) {
-      color = renderer.render(pin).color;
+      auto r = renderer.render(pin);
+      color = std::move(r.color);
+      takeBuffers(r);
       cameraText = "camera '" + cam.name() + "' (opencv, no distortion)";
     } else {
       // Distortion (or the Tsai model): render an undistorted pinhole image over the normalised
@@ -300,8 +316,16 @@ void runRender(const RenderArgs& a) {
       pin.height = int(std::ceil((bmax - bmin) * f)) + 4;
       pin.ox = 2.0 - amin * f;
       pin.oy = 2.0 - bmin * f;
-      const morphage::Image<float> canvas = renderer.render(pin).color;
+      auto canvasResult = renderer.render(pin);
+      const morphage::Image<float>& canvas = canvasResult.color;
       color = morphage::Image<float>(std::size_t(CW), std::size_t(CH), 3);
+      if (wantBuffers) {
+        // Buffers are resampled nearest (no blend across silhouettes). The pinhole canvas shares
+        // the camera's centre and axes, so its depth is the same forward distance.
+        depth = morphage::Image<float>(std::size_t(CW), std::size_t(CH), 1);
+        normal = morphage::Image<float>(std::size_t(CW), std::size_t(CH), 3);
+        albedo = morphage::Image<float>(std::size_t(CW), std::size_t(CH), 3);
+      }
       morphage::parallel_for(0, CH, [&](int y) {
         for (int x = 0; x < CW; ++x) {
           const Eigen::Vector2d& n = nc[std::size_t(y) * std::size_t(CW) + std::size_t(x)];
@@ -316,6 +340,15 @@ void runRender(const RenderArgs& a) {
                 s += (i ? ax : 1 - ax) * (j ? ay : 1 - ay) * canvas(std::size_t(xi), std::size_t(yj), std::size_t(c));
               }
             color(std::size_t(x), std::size_t(y), std::size_t(c)) = float(s);
+          }
+          if (wantBuffers) {
+            const std::size_t xi = std::size_t(std::min(std::max(int(std::floor(fx + 0.5)), 0), pin.width - 1));
+            const std::size_t yi = std::size_t(std::min(std::max(int(std::floor(fy + 0.5)), 0), pin.height - 1));
+            depth(std::size_t(x), std::size_t(y)) = canvasResult.depth(xi, yi);
+            for (std::size_t c = 0; c < 3; ++c) {
+              normal(std::size_t(x), std::size_t(y), c) = canvasResult.normal(xi, yi, c);
+              albedo(std::size_t(x), std::size_t(y), c) = canvasResult.albedo(xi, yi, c);
+            }
           }
         }
       });
@@ -336,7 +369,9 @@ void runRender(const RenderArgs& a) {
     }
     checkEye(cam.eye);
     const morphage::SceneRenderer renderer(V, F, surface, desc.scene, opt);
-    color = renderer.render(cam).color;
+    auto r = renderer.render(cam);
+    color = std::move(r.color);
+    takeBuffers(r);
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   bar.finish();
@@ -364,6 +399,9 @@ void runRender(const RenderArgs& a) {
       outputs.addBytes(a.outFloat, morphage::encodeRadianceHDR(clamped.view()));
     }
   }
+  if (!a.outDepth.empty()) outputs.addBytes(a.outDepth, morphage::encodeNpy(depth.data(), {OH, OW}));
+  if (!a.outNormals.empty()) outputs.addBytes(a.outNormals, morphage::encodeNpy(normal.data(), {OH, OW, 3}));
+  if (!a.outAlbedo.empty()) outputs.addBytes(a.outAlbedo, morphage::encodeNpy(albedo.data(), {OH, OW, 3}));
   outputs.commit();
   std::fprintf(stderr, "render: %zu vertices, %zu faces -> %zux%zu (%s, %s, %zu lights, shadows %s, k=%d) in %.3f s\n",
                std::size_t(V.rows()), std::size_t(F.rows()), OW, OH, cameraText.c_str(),
@@ -393,6 +431,9 @@ void setupRender(CLI::App& app) {
   c->add_option("--out", a->out, "output PNG (8-bit sRGB; 16-bit with --png16)")->required();
   c->add_flag("--png16", a->png16, "write the PNG with 16 bits per channel (sRGB)");
   c->add_option("--out-float", a->outFloat, "linear float image before tone mapping (.npy H x W x 3 float32, or .hdr)");
+  c->add_option("--out-depth", a->outDepth, "depth buffer of the centre samples (.npy H x W float32): distance along the view axis, inf for background");
+  c->add_option("--out-normals", a->outNormals, "normal buffer (.npy H x W x 3 float32): world-space shading normal, 0 for background");
+  c->add_option("--out-albedo", a->outAlbedo, "albedo buffer (.npy H x W x 3 float32): linear surface albedo, 0 for background");
   c->callback([a] { runRender(*a); });
 }
 

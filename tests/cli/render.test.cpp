@@ -231,6 +231,52 @@ TEST_CASE("CLI render: an OpenCV camera entry renders as the equivalent look_at 
   CHECK(c[centre] == Approx(a[centre]).epsilon(0.02));
 }
 
+TEST_CASE("CLI render: depth, normal and albedo buffers against the analytic sphere", "[cli][render]") {
+  const std::string dir = renderCliDir("buffers");
+  renderCliWriteSphere(dir + "/sphere.obj", 5);
+  morphage_test::writeTestFile(dir + "/scene.json", renderCliScene("phong"));
+  const int W = 90, H = 70;
+  REQUIRE(renderCliExit("--quiet --mesh '" + dir + "/sphere.obj' --scene '" + dir + "/scene.json' --size 90x70 --supersample 3 --out '" +
+                        dir + "/b.png' --out-depth '" + dir + "/d.npy' --out-normals '" + dir + "/n.npy' --out-albedo '" + dir +
+                        "/a.npy'") == 0);
+  const morphage::NpyArray da = morphage::readNpy(dir + "/d.npy"), na = morphage::readNpy(dir + "/n.npy"),
+                           aa = morphage::readNpy(dir + "/a.npy");
+  REQUIRE(da.shape == std::vector<std::size_t>{std::size_t(H), std::size_t(W)});
+  REQUIRE(na.shape == std::vector<std::size_t>{std::size_t(H), std::size_t(W), 3});
+  REQUIRE(aa.shape == std::vector<std::size_t>{std::size_t(H), std::size_t(W), 3});
+  const auto d = da.toVector<double>(), n = na.toVector<double>(), al = aa.toVector<double>();
+  const double albedo[3] = {0.6, 0.45, 0.35};
+  double worstDepth = 0, worstNormal = 0;
+  int inside = 0;
+  for (int j = 0; j < H; ++j)
+    for (int i = 0; i < W; ++i) {
+      const std::size_t p = std::size_t(j * W + i);
+      Eigen::Vector3d q, v;
+      const bool hit = renderCliHit(i, j, W, H, 30.0, q, v);
+      if (std::isinf(d[p])) {
+        // Background: only outside the polygonal outline (a sliver inside the analytic disk).
+        CHECK((n[3 * p] == 0 && n[3 * p + 1] == 0 && n[3 * p + 2] == 0 && al[3 * p] == 0));
+        if (hit) CHECK(q.dot(v) < 0.2);
+        continue;
+      }
+      REQUIRE(hit);
+      if (q.dot(v) < 0.3) continue;  // near the outline the polygon and the sphere part
+      ++inside;
+      // Eye (0, 0, 4) looking along -z: depth is 4 - z of the visible point.
+      worstDepth = std::max(worstDepth, std::abs(d[p] - (4.0 - q.z())));
+      const Eigen::Vector3d nn(n[3 * p], n[3 * p + 1], n[3 * p + 2]);
+      worstNormal = std::max(worstNormal, (nn - q).norm());
+      for (int c = 0; c < 3; ++c) CHECK(std::abs(al[3 * p + std::size_t(c)] - albedo[c]) < 1e-6);
+    }
+  INFO("inside pixels " << inside << ", worst depth error " << worstDepth << ", worst normal error " << worstNormal);
+  CHECK(inside > 1000);
+  CHECK(worstDepth < 2e-3);   // the 5-times subdivided icosphere lies within 1.2e-3 of the sphere
+  CHECK(worstNormal < 1e-2);  // interpolated exact vertex normals
+  // Only .npy buffers; nothing written on refusal.
+  CHECK(renderCliExit("--quiet --mesh '" + dir + "/sphere.obj' --out '" + dir + "/x.png' --out-depth '" + dir + "/x.png' 2> /dev/null") == 1);
+  CHECK(!std::filesystem::exists(dir + "/x.png"));
+}
+
 TEST_CASE("CLI render: a Tsai camera entry, with and without radial distortion", "[cli][render][camera]") {
   if (!morphage_test::havePeer("python:numpy")) return;
   const std::string dir = renderCliDir("tsai");
