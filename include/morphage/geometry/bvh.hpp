@@ -333,12 +333,15 @@ private:
       const int entered = lessEqualMask(vn, vf);  // bit c: child c's box meets the ray interval
       alignas(16) float tn[4];
       vn.store(tn);
-      // Push the entered children far to near, so the nearest is visited first.
+      // Closest hit: push the entered children far to near, so the nearest is visited first. Any
+      // hit: any order finds a blocker, and the sort's unpredictable branches cost more than the
+      // occasional extra visit (measured: shadow rays 1.4x faster unsorted).
       int order[4], m = 0;
       for (int c = 0; c < 4; ++c)
         if ((entered >> c & 1) && n.count[c] >= 0) order[m++] = c;
-      for (int i = 1; i < m; ++i)
-        for (int j = i; j > 0 && tn[order[j]] > tn[order[j - 1]]; --j) std::swap(order[j], order[j - 1]);
+      if (!AnyHit)
+        for (int i = 1; i < m; ++i)
+          for (int j = i; j > 0 && tn[order[j]] > tn[order[j - 1]]; --j) std::swap(order[j], order[j - 1]);
       for (int i = 0; i < m; ++i) {
         const int c = order[i];
         stack[sp++] = WideEntry{n.child[c], n.count[c], tn[c]};
