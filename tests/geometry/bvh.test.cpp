@@ -41,6 +41,25 @@ std::vector<Ray<S>> randomRays(const Eigen::AlignedBox<S, 3>& box, std::size_t n
   return rays;
 }
 
+/// One ray through every query path against brute force: the wide float-box traversal with its
+/// float triangle prefilter (intersect, occluded) and the binary S-precision traversal. Returns
+/// the brute-force hit.
+template <class S>
+RayHit<S> checkAllPaths(const BVH<S>& bvh, const Ray<S>& ray) {
+  const auto b = bvh.intersectBruteForce(ray);
+  const auto a = bvh.intersect(ray);
+  REQUIRE(a.face == b.face);
+  REQUIRE(bvh.intersectBinary(ray).face == b.face);
+  if (b.hit()) {
+    REQUIRE(a.t == b.t);
+    REQUIRE(a.u == b.u);
+    REQUIRE(a.v == b.v);
+  }
+  REQUIRE(bvh.occluded(ray) == b.hit());
+  REQUIRE(bvh.occludedBinary(ray) == b.hit());
+  return b;
+}
+
 template <class S, class M>
 void compareWithBruteForce(const M& mesh, std::size_t nrays, std::uint64_t seed, std::size_t* hits = nullptr) {
   const BVH<S> bvh(mesh);
@@ -48,16 +67,8 @@ void compareWithBruteForce(const M& mesh, std::size_t nrays, std::uint64_t seed,
   const auto rays = randomRays<S>(boundingBox(mesh), nrays, seed);
   std::size_t nh = 0;
   for (const auto& ray : rays) {
-    const auto a = bvh.intersect(ray);
-    const auto b = bvh.intersectBruteForce(ray);
-    REQUIRE(a.face == b.face);
-    if (b.hit()) {
-      REQUIRE(a.t == b.t);
-      REQUIRE(a.u == b.u);
-      REQUIRE(a.v == b.v);
-      ++nh;
-    }
-    REQUIRE(bvh.occluded(ray) == b.hit());
+    const auto b = checkAllPaths(bvh, ray);
+    nh += b.hit() ? 1 : 0;
     // Any-hit respects tMax: shorten the ray to just before the closest hit.
     if (b.hit() && b.t > S(1e-3)) {
       Ray<S> shorter = ray;
@@ -215,26 +226,10 @@ TEST_CASE("BVH on the canonical face mesh equals brute force", "[geometry][bvh][
 
 namespace {
 
-/// Every query path against brute force on one mesh: the wide float-box traversal with its
-/// float triangle prefilter (intersect, occluded), and the binary S-precision traversal.
 template <class S>
 std::size_t compareAllPaths(const BVH<S>& bvh, const std::vector<Ray<S>>& rays) {
   std::size_t nh = 0;
-  for (const auto& ray : rays) {
-    const auto b = bvh.intersectBruteForce(ray);
-    const auto a = bvh.intersect(ray);
-    const auto c = bvh.intersectBinary(ray);
-    REQUIRE(a.face == b.face);
-    REQUIRE(c.face == b.face);
-    if (b.hit()) {
-      REQUIRE(a.t == b.t);
-      REQUIRE(a.u == b.u);
-      REQUIRE(a.v == b.v);
-      ++nh;
-    }
-    REQUIRE(bvh.occluded(ray) == b.hit());
-    REQUIRE(bvh.occludedBinary(ray) == b.hit());
-  }
+  for (const auto& ray : rays) nh += checkAllPaths(bvh, ray).hit() ? 1 : 0;
   return nh;
 }
 
