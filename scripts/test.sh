@@ -7,6 +7,10 @@ preset="${1:-default}"
 bash scripts/install-deps.sh
 bash scripts/fetch-data.sh
 jobs="$(nproc)"
-cmake --preset "$preset" -G Ninja
+# The test build leaves out what no test runs - the benchmarks (scripts/bench.sh builds them), the
+# numbered example programs (scripts/demo.sh) and the C++17 header check (CI checks every header
+# alone under C++20) - so CI stays within its 45 minutes on 2 cores.
+cmake --preset "$preset" -G Ninja -DMORPHAGE_BUILD_BENCHMARKS=OFF -DMORPHAGE_BUILD_EXAMPLE_PROGRAMS=OFF \
+  -DMORPHAGE_HEADER_CHECK_IN_ALL=OFF
 cmake --build --preset "$preset" -j "$jobs"
 ctest --preset "$preset" -j "$jobs"

@@ -90,6 +90,11 @@ foreach(opt hdf5 matio)
 endforeach()
 # Only parsing matters here: no optimisation or debug info, so the check stays cheap.
 target_compile_options(morphage_header_check PRIVATE -Werror -O0 -g0)
+# scripts/test.sh leaves it out of `all` (CI builds it explicitly, under C++20) to keep CI in time.
+option(MORPHAGE_HEADER_CHECK_IN_ALL "Build the header self-containment check with the default target" ON)
+if(NOT MORPHAGE_HEADER_CHECK_IN_ALL)
+  set_target_properties(morphage_header_check PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()
 
 # Compile-fail tests: an unadapted type must produce the documented diagnostic.
 file(GLOB compile_fail_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/*.cpp)
