@@ -1,5 +1,5 @@
 // `morphage uv`: texture parameterization of a disk-like mesh by least-squares conformal maps
-// (thesis 2.4), written as an OBJ with per-vertex UVs in [0, 1]^2, optionally with a picture of
+// (thesis 2.4), falling back to the one-to-one mean-value embedding where LSCM folds, written as an OBJ with per-vertex UVs in [0, 1]^2, optionally with a picture of
 // the layout coloured by conformal distortion (row 0 of the picture at v = 1).
 #include <morphage/core/atomic_file.hpp>
 #include <morphage/core/colour_map.hpp>
@@ -26,6 +26,7 @@ struct UVArgs {
   std::string mesh, out, picture;
   int pictureSize = 1024;
   std::vector<int> pin;
+  std::string method = "auto";
 };
 
 // Layout picture: white background, triangles coloured by viridis over conformal distortion
@@ -66,6 +67,8 @@ void runUV(const UVArgs& a) {
   }
   if (a.pictureSize < 16 || a.pictureSize > 8192)
     throw morphage::InvalidArgument("uv: --picture-size must be in 16..8192, got " + std::to_string(a.pictureSize));
+  if (a.method != "auto" && a.method != "lscm" && a.method != "mean-value")
+    throw morphage::InvalidArgument("uv: --method must be auto, lscm or mean-value, got '" + a.method + "'");
   if (!a.pin.empty() && a.pin.size() != 2)
     throw morphage::InvalidArgument("uv: --pin takes two vertex indices, got " + std::to_string(a.pin.size()));
   morphage::TriangleMesh<double> mesh = morphage::readMesh<double>(a.mesh);
@@ -73,9 +76,11 @@ void runUV(const UVArgs& a) {
   if (a.pin.size() == 2) opt.pinned = {{a.pin[0], a.pin[1]}};
   ProgressBar bar("uv");
   opt.progress = bar.callback();
+  opt.bijectiveFallback = a.method == "auto";
   morphage::LSCMResult res;
   try {
-    res = morphage::lscmParameterization(mesh, opt);
+    res = a.method == "mean-value" ? morphage::meanValueParameterization(mesh.vertices, mesh.faces, opt)
+                                   : morphage::lscmParameterization(mesh, opt);
   } catch (const morphage::InvalidArgument& e) {
     throw morphage::InvalidArgument(a.mesh + ": " + e.what());
   }
@@ -90,12 +95,19 @@ void runUV(const UVArgs& a) {
   }
   files.commit();
   std::fprintf(stderr,
-               "uv: %zu vertices, %zu triangles, %zu boundary loop(s) -> %s\n"
+               "uv: %zu vertices, %zu triangles, %zu boundary loop(s), %s -> %s\n"
                "uv: conformal distortion mean %.4f (area weighted), max %.3g; area distortion mean %.4f; "
                "%zu flipped, %zu overlapping%s\n",
-               mesh.numVertices(), mesh.numFaces(), res.boundaryLoops, a.out.c_str(), res.distortion.meanConformal,
+               mesh.numVertices(), mesh.numFaces(), res.boundaryLoops,
+               res.method == morphage::UVMethod::LSCM ? "least-squares conformal map" : "mean-value embedding",
+               a.out.c_str(), res.distortion.meanConformal,
                res.distortion.maxConformal, res.distortion.meanAreaDistortion, res.distortion.flipped, res.overlapping,
                res.repairRounds > 0 ? (" (" + std::to_string(res.repairRounds) + " flip-repair rounds)").c_str() : "");
+  if (a.method == "auto" && res.method == morphage::UVMethod::MeanValue)
+    std::fprintf(stderr,
+                 "uv: warning: LSCM folded (%zu flipped, %zu overlapping triangles: the surface folds back sharply "
+                 "somewhere), so the layout is the mean-value embedding: one-to-one, but less conformal\n",
+                 res.lscmFlipped, res.lscmOverlapping);
   if (res.distortion.flipped > 0 || res.overlapping > 0)
     std::fprintf(stderr,
                  "uv: warning: the layout is not one-to-one (%zu flipped, %zu overlapping triangles): the surface "
@@ -116,6 +128,10 @@ void setup(CLI::App& app) {
   uv->add_option("--picture-size", a->pictureSize, "picture width and height in pixels")->capture_default_str();
   uv->add_option("--pin", a->pin, "two vertex indices to pin (default: the two boundary vertices farthest apart)")
       ->expected(2);
+  uv->add_option("--method", a->method,
+                 "auto (LSCM; the mean-value embedding where LSCM folds), lscm (keep LSCM even if it folds) or "
+                 "mean-value (Floater's embedding, boundary on a circle: always one-to-one)")
+      ->capture_default_str();
   uv->callback([a] { runUV(*a); });
 }
 

@@ -3,6 +3,7 @@
 // bad input gives exit code 1, a message naming the file, and no output.
 #include <morphage/capture/camera_model.hpp>
 #include <morphage/capture/io/cameras_json.hpp>
+#include <morphage/geometry/parameterization.hpp>
 #include <morphage/io/image_io.hpp>
 #include <morphage/io/mesh_io.hpp>
 #include <morphage/io/npy.hpp>
@@ -187,6 +188,32 @@ TEST_CASE("uv writes a conformal layout; rejects meshes that are not disk-like",
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("oct.obj") && Catch::Contains("closed"));
   CHECK(!morphage_test::fileExists(d + "/oct_uv.obj"));
   CHECK(!morphage_test::fileExists(d + "/oct.png"));
+}
+
+TEST_CASE("uv on a real head that LSCM folds: the one-to-one mean-value layout, and --method", "[cli][capture]") {
+  const std::string d = captureCliDir("cli_uv_josie");
+  const std::string josie = morphage_test::dataPath("cyberware/josie.obj"), err = d + "/err.txt";
+  REQUIRE(captureCliRun("uv --mesh '" + josie + "' --out '" + d + "/auto.obj'", err) == 0);
+  const std::string text = morphage_test::readTestFile(err);
+  CHECK_THAT(text, Catch::Contains("mean-value embedding") && Catch::Contains("0 flipped, 0 overlapping") &&
+                       Catch::Contains("LSCM folded"));
+  const auto m = morphage::readMesh<double>(d + "/auto.obj");
+  REQUIRE(m.hasPerVertexUVs());
+  CHECK(morphage::uvDistortion(m.vertices, m.faces, m.uvs).flipped == 0);
+  CHECK(morphage::countUVOverlaps(m.faces, m.uvs) == 0);
+  // --method lscm keeps the folded layout and says so.
+  REQUIRE(captureCliRun("uv --mesh '" + josie + "' --out '" + d + "/lscm.obj' --method lscm", err) == 0);
+  CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("least-squares conformal map") &&
+                                                   Catch::Contains("not one-to-one"));
+  // --method mean-value on a mesh LSCM maps cleanly.
+  REQUIRE(captureCliRun("uv --mesh '" + morphage_test::dataPath("cyberware/paul.obj") + "' --out '" + d +
+                            "/paul.obj' --method mean-value",
+                        err) == 0);
+  CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("mean-value embedding") &&
+                                                   Catch::Contains("0 flipped, 0 overlapping"));
+  CHECK(captureCliRun("uv --mesh '" + josie + "' --out '" + d + "/bad.obj' --method tutte", err) == 1);
+  CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--method") && Catch::Contains("tutte"));
+  CHECK(!morphage_test::fileExists(d + "/bad.obj"));
 }
 
 TEST_CASE("geometry-map writes positions, normals and mask as a unit", "[cli][capture]") {

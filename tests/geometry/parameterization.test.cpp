@@ -9,6 +9,9 @@
 #include <morphage/io/mesh_io.hpp>
 
 #include <cmath>
+#include <random>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "support/test_support.hpp"
@@ -135,6 +138,24 @@ ParamTestCheck paramTestIndependent(const ParamTestV& V, const ParamTestF& F, co
   return c;
 }
 
+// Least-squares similarity UV = s R (x, y) + t (no mirror) from the plane of orthonormal axes ex,
+// ey, in the plane's own 2D coordinates; checks the residual is below 1e-9.
+Eigen::Vector4d paramTestSimilarity(const ParamTestV& V, const ParamTestUV& uv, const Eigen::Vector3d& ex,
+                                    const Eigen::Vector3d& ey) {
+  Eigen::MatrixXd A(2 * V.rows(), 4);
+  Eigen::VectorXd b(2 * V.rows());
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    const double x = V.row(i).dot(ex), y = V.row(i).dot(ey);
+    A.row(2 * i) << x, -y, 1, 0;
+    A.row(2 * i + 1) << y, x, 0, 1;
+    b(2 * i) = uv(i, 0);
+    b(2 * i + 1) = uv(i, 1);
+  }
+  const Eigen::Vector4d sim = A.colPivHouseholderQr().solve(b);
+  CHECK((A * sim - b).cwiseAbs().maxCoeff() < 1e-9);
+  return sim;
+}
+
 }  // namespace
 
 TEST_CASE("LSCM reproduces a planar disk up to a similarity", "[geometry][parameterization]") {
@@ -151,17 +172,7 @@ TEST_CASE("LSCM reproduces a planar disk up to a similarity", "[geometry][parame
   // Fit UV = s R (x, y) + t on the plane's own 2D coordinates and check the residual.
   const Eigen::Vector3d ex = Eigen::Vector3d(1, 0, 0.3).normalized();
   const Eigen::Vector3d ey = (Eigen::Vector3d(1, 0, 0.3).cross(Eigen::Vector3d(0, 1, -0.2))).normalized().cross(ex);
-  Eigen::MatrixXd A(2 * V.rows(), 4);
-  Eigen::VectorXd b(2 * V.rows());
-  for (Eigen::Index i = 0; i < V.rows(); ++i) {
-    const double x = V.row(i).dot(ex), y = V.row(i).dot(ey);
-    A.row(2 * i) << x, -y, 1, 0;
-    A.row(2 * i + 1) << y, x, 0, 1;
-    b(2 * i) = res.uv(i, 0);
-    b(2 * i + 1) = res.uv(i, 1);
-  }
-  const Eigen::VectorXd sim = A.colPivHouseholderQr().solve(b);
-  CHECK((A * sim - b).cwiseAbs().maxCoeff() < 1e-9);
+  const Eigen::Vector4d sim = paramTestSimilarity(V, res.uv, ex, ey);
   // Normalised into [0, 1]^2 with the longer side spanning it.
   CHECK(res.uv.minCoeff() >= 0);
   CHECK(res.uv.maxCoeff() <= 1);
@@ -301,10 +312,97 @@ TEST_CASE("LSCM on the canonical face", "[geometry][parameterization]") {
   // Plain LSCM flips the two triangles at the mouth corners, where the surface folds back.
   morphage::LSCMOptions plain;
   plain.flipRepairRounds = 0;
+  plain.bijectiveFallback = false;
   const auto raw = morphage::lscmParameterization(mesh, plain);
   CHECK(raw.distortion.flipped == 2);
   CHECK(paramTestIndependent(mesh.vertices, mesh.faces, raw.uv).flipped == 2);
   WARN("canonical face: repair rounds " << res.repairRounds << ", " << mesh.numVertices() << " vertices, " << res.boundaryLoops << " boundary loops, mean conformal "
                           << res.distortion.meanConformal << ", max " << res.distortion.maxConformal
                           << ", mean area distortion " << res.distortion.meanAreaDistortion);
+}
+
+TEST_CASE("Mean-value embedding reproduces a planar disk whose boundary lies on a circle", "[geometry][parameterization]") {
+  // Mean-value coordinates reproduce linear functions in the plane, and the outer ring of
+  // paramTestDisk is evenly spaced on a circle (equal chords, so arc-length placement puts it
+  // where it is): the embedding must be the input up to a similarity. (The disk lies in a plane
+  // through the z axis, so that its boundary stays a circle.)
+  ParamTestV V;
+  ParamTestF F;
+  paramTestDisk(8, 2.0, 0, V, F);
+  const Eigen::Vector3d ex = Eigen::Vector3d(1, 0, 0), ey = Eigen::Vector3d(0, 0.6, 0.8);
+  V = (V.leftCols<2>() * (Eigen::Matrix<double, 2, 3>() << ex.transpose(), ey.transpose()).finished()).eval();
+  const auto res = morphage::meanValueParameterization(V, F);
+  CHECK(res.method == morphage::UVMethod::MeanValue);
+  CHECK(res.distortion.flipped == 0);
+  CHECK(res.overlapping == 0);
+  const Eigen::Vector4d sim = paramTestSimilarity(V, res.uv, ex, ey);
+  CHECK(sim.head<2>().norm() > 0);
+  CHECK(res.distortion.maxConformal < 1 + 1e-8);
+}
+
+TEST_CASE("Mean-value embedding is one-to-one on every disk-like mesh at hand", "[geometry][parameterization]") {
+  // The claim (convex boundary, positive weights: one-to-one) over holes, a cap beyond the
+  // hemisphere (its boundary curls back), a noisy cap, thin slivers and the real meshes; checked
+  // by the independent brute-force test.
+  std::vector<std::pair<std::string, std::pair<ParamTestV, ParamTestF>>> cases;
+  {
+    ParamTestV D;
+    ParamTestF F;
+    paramTestDisk(10, std::tan(M_PI / 5), 3, D, F);
+    cases.push_back({"cap with a hole", {paramTestToSphere(D), F}});
+    paramTestDisk(10, std::tan(0.47 * M_PI), 0, D, F);  // polar angle 169 degrees
+    cases.push_back({"cap of 169 degrees", {paramTestToSphere(D), F}});
+    ParamTestV N = paramTestToSphere(D);
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g(0, 0.01);
+    for (Eigen::Index i = 0; i < N.rows(); ++i)
+      for (int k = 0; k < 3; ++k) N(i, k) += g(rng);
+    cases.push_back({"noisy cap", {N, F}});
+    paramTestDisk(10, 1.0, 0, D, F);
+    D.col(1) *= 1e-3;  // slivers: a disk squashed 1000:1
+    cases.push_back({"squashed disk", {D, F}});
+  }
+  for (const char* name : {"canonical_face.obj", "cyberware/josie.obj", "cyberware/paul.obj", "cyberware/rikk.obj"}) {
+    const auto mesh = morphage::readMesh<double>(morphage_test::dataPath(name));
+    cases.push_back({name, {mesh.vertices, mesh.faces}});
+  }
+  for (const auto& c : cases) {
+    INFO(c.first);
+    const ParamTestV& V = c.second.first;
+    const ParamTestF& F = c.second.second;
+    const auto res = morphage::meanValueParameterization(V, F);
+    CHECK(res.distortion.flipped == 0);
+    CHECK(res.overlapping == 0);
+    const ParamTestCheck chk = paramTestIndependent(V, F, res.uv);
+    CHECK(chk.flipped == 0);
+    CHECK(chk.overlappingPoints == 0);
+    CHECK(res.uv.minCoeff() >= 0);
+    CHECK(res.uv.maxCoeff() <= 1);
+  }
+}
+
+TEST_CASE("LSCM falls back to the mean-value embedding where it folds (josie)", "[geometry][parameterization]") {
+  const auto mesh = morphage::readMesh<double>(morphage_test::dataPath("cyberware/josie.obj"));
+  const auto res = morphage::lscmParameterization(mesh);
+  INFO("josie: LSCM " << res.lscmFlipped << " flipped, " << res.lscmOverlapping << " overlapping; kept layout mean conformal "
+                      << res.distortion.meanConformal);
+  // josie's coarse grid folds back by more than 120 degrees along 24 edges: LSCM overlaps there.
+  CHECK(res.lscmFlipped + res.lscmOverlapping > 0);
+  CHECK(res.method == morphage::UVMethod::MeanValue);
+  CHECK(res.distortion.flipped == 0);
+  CHECK(res.overlapping == 0);
+  const ParamTestCheck c = paramTestIndependent(mesh.vertices, mesh.faces, res.uv);
+  CHECK(c.flipped == 0);
+  CHECK(c.overlappingPoints == 0);
+  // Without the fallback the folded LSCM layout is kept and reported as such.
+  morphage::LSCMOptions noFallback;
+  noFallback.bijectiveFallback = false;
+  const auto raw = morphage::lscmParameterization(mesh, noFallback);
+  CHECK(raw.method == morphage::UVMethod::LSCM);
+  CHECK(raw.overlapping == res.lscmOverlapping);
+  CHECK(raw.distortion.flipped == res.lscmFlipped);
+  // Meshes LSCM maps cleanly keep the LSCM layout.
+  const auto paul = morphage::lscmParameterization(morphage::readMesh<double>(morphage_test::dataPath("cyberware/paul.obj")));
+  CHECK(paul.method == morphage::UVMethod::LSCM);
+  CHECK(paul.overlapping == 0);
 }

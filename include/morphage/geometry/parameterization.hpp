@@ -8,7 +8,9 @@
 /// far apart are pinned; the layout is then rotated (LSCMOrientation: by default so that u and v
 /// follow the world x and y axes as well as a rotation can) and scaled uniformly into [0, 1]^2
 /// (the longer side of the layout spans [0, 1], the shorter is centred): scale and orientation
-/// are fixed by the mesh, not by the solver.
+/// are fixed by the mesh, not by the solver. Where LSCM folds (flipped or overlapping triangles
+/// after its flip repair, on surfaces that fold back sharply), the layout falls back to Floater's
+/// mean-value embedding (meanValueParameterization), one-to-one by construction.
 ///
 /// Accepted meshes ("disk-like"): one connected component, edge- and vertex-manifold,
 /// consistently oriented, genus 0 and at least one boundary loop (further loops are holes: eyes,
@@ -21,6 +23,7 @@
 #include <Eigen/LU>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <Eigen/SparseLU>
 
 #include <algorithm>
 #include <array>
@@ -76,7 +79,18 @@ struct LSCMOptions {
   /// and the system is solved again. The layout with the fewest flipped triangles is kept; the
   /// repair stops after three rounds without improvement. 0 gives plain LSCM.
   int flipRepairRounds = 20;
+  /// When the best LSCM layout still has flipped or overlapping triangles (a surface that folds
+  /// back sharply, e.g. a head scan's ears or lips), fall back to the mean-value embedding
+  /// (meanValueParameterization), which is one-to-one by construction but less conformal.
+  /// false keeps the folded LSCM layout.
+  bool bijectiveFallback = true;
   ProgressCallback progress;  ///< stages "LSCM check", "LSCM assemble", "LSCM solve"
+};
+
+/// Which method made a layout.
+enum class UVMethod {
+  LSCM,      ///< least-squares conformal map (with flip repair)
+  MeanValue  ///< Floater's mean-value embedding, outer boundary on a circle
 };
 
 /// Result of lscmParameterization.
@@ -88,6 +102,9 @@ struct LSCMResult {
   std::size_t overlapping = 0;                   ///< triangles whose UV interior overlaps another's
   int repairRounds = 0;                          ///< repair round of the kept layout (0: plain LSCM)
   UVDistortion distortion;
+  UVMethod method = UVMethod::LSCM;  ///< MeanValue when LSCM folded and bijectiveFallback took over
+  std::size_t lscmFlipped = 0;       ///< flipped triangles of the best LSCM layout (before any fallback)
+  std::size_t lscmOverlapping = 0;   ///< overlapping triangles of the best LSCM layout
 };
 
 namespace detail {
@@ -402,6 +419,176 @@ std::size_t countUVOverlaps(const Eigen::MatrixBase<DF>& F, const Eigen::MatrixB
   return n;
 }
 
+namespace detail {
+
+// tan(theta / 2) of the angle between a and b, without trigonometry: |a x b| / (|a| |b| + a.b).
+inline double paramHalfAngleTan(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const double s = a.cross(b).norm(), c = a.norm() * b.norm() + a.dot(b);
+  return c > 1e-300 ? s / c : std::numeric_limits<double>::infinity();
+}
+
+// Floater's mean-value embedding (Floater 2003): the outer loop on the unit circle by arc length,
+// every other used vertex the mean-value combination of its neighbours. Each hole is first closed
+// by a fan to a virtual vertex at the loop's centroid, so every remaining vertex has a full ring;
+// with positive weights and a strictly convex boundary the layout is then one-to-one (Tutte,
+// Floater). Returns the raw layout (counter-clockwise, unit circle).
+inline Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> paramMeanValueLayout(
+    const PointMatrix<double>& V, const TriangleMatrix& F, const std::vector<std::vector<std::int32_t>>& loops,
+    const std::vector<char>& used, const std::string& what) {
+  const Eigen::Index nv = V.rows(), nf = F.rows();
+  const Eigen::Index nh = Eigen::Index(loops.size()) - 1;
+  PointMatrix<double> P(nv + nh, 3);
+  P.topRows(nv) = V;
+  std::vector<std::array<std::int32_t, 3>> tris;
+  tris.reserve(std::size_t(nf));
+  for (Eigen::Index f = 0; f < nf; ++f) tris.push_back({{F(f, 0), F(f, 1), F(f, 2)}});
+  for (Eigen::Index h = 0; h < nh; ++h) {
+    const auto& loop = loops[std::size_t(h + 1)];
+    Eigen::RowVector3d c = Eigen::RowVector3d::Zero();
+    for (const std::int32_t v : loop) c += V.row(v);
+    P.row(nv + h) = c / double(loop.size());
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      tris.push_back({{loop[(i + 1) % loop.size()], loop[i], std::int32_t(nv + h)}});
+  }
+  const Eigen::Index n = nv + nh;
+  // Fixed outer loop: angle proportional to arc length (each edge at least 1e-6 of the mean, so
+  // coincident boundary points still get distinct positions on the circle).
+  const auto& outer = loops.front();
+  const std::size_t nb = outer.size();
+  std::vector<double> len(nb);
+  double total = 0;
+  for (std::size_t i = 0; i < nb; ++i) total += len[i] = (V.row(outer[(i + 1) % nb]) - V.row(outer[i])).norm();
+  const double floorLen = 1e-6 * total / double(nb);
+  total = 0;
+  for (double& l : len) total += l = std::max(l, floorLen);
+  std::vector<std::int32_t> unk(std::size_t(n), -1);
+  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> U = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>::Zero(n, 2);
+  std::vector<char> fixed(std::size_t(n), 0);
+  double arc = 0;
+  for (std::size_t i = 0; i < nb; ++i) {
+    const double t = 2 * M_PI * arc / total;
+    U.row(outer[i]) << std::cos(t), std::sin(t);
+    fixed[std::size_t(outer[i])] = 1;
+    arc += len[i];
+  }
+  std::int32_t nu = 0;
+  for (Eigen::Index v = 0; v < n; ++v)
+    if ((v >= nv || used[std::size_t(v)]) && !fixed[std::size_t(v)]) unk[std::size_t(v)] = nu++;
+  // Mean-value weights w_ij = (tan(a/2) + tan(b/2)) / |p_j - p_i|, gathered per corner; a
+  // degenerate corner (zero edge or a straight angle) makes its vertex fall back to uniform
+  // weights, which keeps every weight positive.
+  std::vector<std::vector<std::pair<std::int32_t, double>>> ring(static_cast<std::size_t>(n));
+  std::vector<char> uniform(std::size_t(n), 0);
+  for (const auto& t : tris)
+    for (int k = 0; k < 3; ++k) {
+      const std::int32_t i = t[std::size_t(k)], j = t[std::size_t((k + 1) % 3)], l = t[std::size_t((k + 2) % 3)];
+      if (unk[std::size_t(i)] < 0) continue;
+      const Eigen::Vector3d a = (P.row(j) - P.row(i)).transpose(), b = (P.row(l) - P.row(i)).transpose();
+      const double ht = paramHalfAngleTan(a, b), la = a.norm(), lb = b.norm();
+      const double wa = ht / la, wb = ht / lb;
+      if (!(std::isfinite(wa) && std::isfinite(wb) && ht > 0)) uniform[std::size_t(i)] = 1;
+      ring[std::size_t(i)].emplace_back(j, std::isfinite(wa) ? wa : 0.0);
+      ring[std::size_t(i)].emplace_back(l, std::isfinite(wb) ? wb : 0.0);
+    }
+  std::vector<Eigen::Triplet<double>> trip;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(nu, 2);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::int32_t r = unk[std::size_t(i)];
+    if (r < 0) continue;
+    auto& nbrs = ring[std::size_t(i)];
+    if (uniform[std::size_t(i)])
+      for (auto& e : nbrs) e.second = 1.0;
+    double sum = 0;
+    for (const auto& e : nbrs) sum += e.second;
+    if (!(sum > 0)) throw NumericalError(what + ": mean-value weights of vertex " + std::to_string(i) + " vanish");
+    trip.emplace_back(r, r, sum);
+    for (const auto& e : nbrs) {
+      if (unk[std::size_t(e.first)] >= 0)
+        trip.emplace_back(r, unk[std::size_t(e.first)], -e.second);
+      else
+        rhs.row(r) += e.second * U.row(e.first);
+    }
+  }
+  if (nu > 0) {
+    Eigen::SparseMatrix<double> A(nu, nu);
+    A.setFromTriplets(trip.begin(), trip.end());
+    Eigen::SparseLU<Eigen::SparseMatrix<double>> lu;
+    lu.compute(A);
+    if (lu.info() != Eigen::Success) throw NumericalError(what + ": the mean-value system could not be factorised");
+    const Eigen::MatrixXd x = lu.solve(rhs);
+    if (lu.info() != Eigen::Success || !x.allFinite()) throw NumericalError(what + ": the mean-value solve failed");
+    for (Eigen::Index v = 0; v < n; ++v)
+      if (unk[std::size_t(v)] >= 0) U.row(v) = x.row(unk[std::size_t(v)]);
+  }
+  // Counter-clockwise: mirror if the real triangles come out clockwise on the whole.
+  double signedArea = 0;
+  for (Eigen::Index f = 0; f < nf; ++f) {
+    const Eigen::Vector2d a = U.row(F(f, 0)).transpose(), b = U.row(F(f, 1)).transpose(), c = U.row(F(f, 2)).transpose();
+    signedArea += (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+  }
+  if (signedArea < 0) U.col(0) = -U.col(0);
+  return U.topRows(nv);
+}
+
+// Rotates the raw layout as `orientation` asks and scales it uniformly into [0, 1]^2.
+inline void paramOrientAndNormalise(const PointMatrix<double>& V, const std::vector<char>& used, LSCMOrientation orientation,
+                                    Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>& U) {
+  const Eigen::Index nv = V.rows();
+  if (orientation == LSCMOrientation::WorldXY) {
+    // The 2D rotation that best maps the layout onto the vertices' world (x, y) (Procrustes).
+    Eigen::Vector2d cu = Eigen::Vector2d::Zero(), cx = Eigen::Vector2d::Zero();
+    double n = 0;
+    for (Eigen::Index v = 0; v < nv; ++v)
+      if (used[std::size_t(v)]) {
+        cu += U.row(v).transpose();
+        cx += V.row(v).head<2>().transpose();
+        n += 1;
+      }
+    cu /= n;
+    cx /= n;
+    double sdot = 0, scross = 0, norm = 0;
+    for (Eigen::Index v = 0; v < nv; ++v)
+      if (used[std::size_t(v)]) {
+        const Eigen::Vector2d a = U.row(v).transpose() - cu, b = V.row(v).head<2>().transpose() - cx;
+        sdot += a.dot(b);
+        scross += a.x() * b.y() - a.y() * b.x();
+        norm += a.norm() * b.norm();
+      }
+    if (std::hypot(sdot, scross) > 1e-6 * norm) {
+      const double th = std::atan2(scross, sdot), c = std::cos(th), sn = std::sin(th);
+      for (Eigen::Index v = 0; v < nv; ++v) {
+        const double x = U(v, 0), y = U(v, 1);
+        U(v, 0) = c * x - sn * y;
+        U(v, 1) = sn * x + c * y;
+      }
+    }
+  }
+  // Normalise into [0, 1]^2: uniform scale, translation only.
+  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
+  for (Eigen::Index v = 0; v < nv; ++v)
+    if (used[std::size_t(v)]) {
+      lo = lo.cwiseMin(U.row(v).transpose());
+      hi = hi.cwiseMax(U.row(v).transpose());
+    }
+  const Eigen::Vector2d ext = hi - lo;
+  const double s = 1.0 / std::max(ext.maxCoeff(), 1e-300);
+  const Eigen::Vector2d pad = 0.5 * (Eigen::Vector2d::Ones() - ext * s);
+  for (Eigen::Index v = 0; v < nv; ++v)
+    if (used[std::size_t(v)])
+      U.row(v) = ((U.row(v).transpose() - lo) * s + pad).cwiseMax(0.0).cwiseMin(1.0).transpose();
+    else
+      U.row(v).setZero();
+}
+
+inline std::vector<char> paramUsedVertices(Eigen::Index nv, const TriangleMatrix& F) {
+  std::vector<char> used(std::size_t(nv), 0);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) used[std::size_t(F(f, k))] = 1;
+  return used;
+}
+
+}  // namespace detail
+
 /// Least-squares conformal map of a disk-like mesh (V: #V x 3, F: #F x 3) into [0, 1]^2; see the
 /// file comment. Sparse normal equations solved by Eigen's SimplicialLDLT. Throws
 /// InvalidArgument for meshes that are not disk-like or bad pinned vertices, NumericalError when
@@ -442,9 +629,7 @@ LSCMResult lscmParameterization(const Eigen::MatrixBase<DV>& V, const Eigen::Mat
   require(pa != pb && (Vd.row(pa) - Vd.row(pb)).norm() > 0,
           what + ": the pinned vertices must be two distinct points, got " + std::to_string(pa) + " and " + std::to_string(pb));
   // Unknown index of each vertex (pinned and unreferenced ones are not unknowns).
-  std::vector<char> used(std::size_t(nv), 0);
-  for (Eigen::Index f = 0; f < nf; ++f)
-    for (int k = 0; k < 3; ++k) used[std::size_t(Fi(f, k))] = 1;
+  const std::vector<char> used = detail::paramUsedVertices(nv, Fi);
   require(used[std::size_t(pa)] && used[std::size_t(pb)], what + ": a pinned vertex is not used by any triangle");
   std::vector<std::int32_t> unk(std::size_t(nv), -1);
   std::int32_t nu = 0;
@@ -553,49 +738,52 @@ LSCMResult lscmParameterization(const Eigen::MatrixBase<DV>& V, const Eigen::Mat
   }
   U = bestU;
   reportProgress(options.progress, "LSCM solve", 3, 3);
-  if (options.orientation == LSCMOrientation::WorldXY) {
-    // The 2D rotation that best maps the layout onto the vertices' world (x, y) (Procrustes).
-    Eigen::Vector2d cu = Eigen::Vector2d::Zero(), cx = Eigen::Vector2d::Zero();
-    double n = 0;
-    for (Eigen::Index v = 0; v < nv; ++v)
-      if (used[std::size_t(v)]) {
-        cu += U.row(v).transpose();
-        cx += Vd.row(v).head<2>().transpose();
-        n += 1;
-      }
-    cu /= n;
-    cx /= n;
-    double sdot = 0, scross = 0, norm = 0;
-    for (Eigen::Index v = 0; v < nv; ++v)
-      if (used[std::size_t(v)]) {
-        const Eigen::Vector2d a = U.row(v).transpose() - cu, b = Vd.row(v).head<2>().transpose() - cx;
-        sdot += a.dot(b);
-        scross += a.x() * b.y() - a.y() * b.x();
-        norm += a.norm() * b.norm();
-      }
-    if (std::hypot(sdot, scross) > 1e-6 * norm) {
-      const double th = std::atan2(scross, sdot), c = std::cos(th), sn = std::sin(th);
-      for (Eigen::Index v = 0; v < nv; ++v) {
-        const double x = U(v, 0), y = U(v, 1);
-        U(v, 0) = c * x - sn * y;
-        U(v, 1) = sn * x + c * y;
-      }
+  detail::paramOrientAndNormalise(Vd, used, options.orientation, U);
+  res.lscmFlipped = bestFlipped;
+  res.lscmOverlapping = countUVOverlaps(Fi, U);
+  res.overlapping = res.lscmOverlapping;
+  if (options.bijectiveFallback && (res.lscmFlipped > 0 || res.lscmOverlapping > 0)) {
+    // LSCM folded: the mean-value embedding is one-to-one by construction. Keep it unless (in
+    // floating point, on a nearly degenerate mesh) it is no better.
+    Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> M = detail::paramMeanValueLayout(Vd, Fi, loops, used, what);
+    detail::paramOrientAndNormalise(Vd, used, options.orientation, M);
+    const UVDistortion dm = uvDistortion(Vd, Fi, M);
+    const std::size_t om = countUVOverlaps(Fi, M);
+    if (dm.flipped + om < res.lscmFlipped + res.lscmOverlapping) {
+      U = M;
+      res.method = UVMethod::MeanValue;
+      res.overlapping = om;
     }
   }
-  // Normalise into [0, 1]^2: uniform scale, translation only.
-  Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
-  for (Eigen::Index v = 0; v < nv; ++v)
-    if (used[std::size_t(v)]) {
-      lo = lo.cwiseMin(U.row(v).transpose());
-      hi = hi.cwiseMax(U.row(v).transpose());
-    }
-  const Eigen::Vector2d ext = hi - lo;
-  const double s = 1.0 / std::max(ext.maxCoeff(), 1e-300);
-  const Eigen::Vector2d pad = 0.5 * (Eigen::Vector2d::Ones() - ext * s);
-  for (Eigen::Index v = 0; v < nv; ++v)
-    if (used[std::size_t(v)]) U.row(v) = ((U.row(v).transpose() - lo) * s + pad).cwiseMax(0.0).cwiseMin(1.0).transpose();
   res.uv = U;
   res.pinned = {{pa, pb}};
+  res.distortion = uvDistortion(Vd, Fi, U);
+  return res;
+}
+
+/// Floater's mean-value embedding of a disk-like mesh into [0, 1]^2: the outer boundary loop on a
+/// circle (by arc length), holes closed by virtual fans, every other vertex the mean-value
+/// combination of its neighbours (one sparse LU solve). One-to-one by construction (convex
+/// boundary, positive weights), but not conformal: use it when LSCM folds (lscmParameterization
+/// does so itself unless told not to). Only `orientation` and `progress` of the options apply;
+/// the result's `method` is MeanValue, `pinned` and `repairRounds` are unused.
+template <class DV, class DF>
+LSCMResult meanValueParameterization(const Eigen::MatrixBase<DV>& V, const Eigen::MatrixBase<DF>& F,
+                                     const LSCMOptions& options = {}) {
+  const std::string what = "meanValueParameterization";
+  const PointMatrix<double> Vd = validatedPoints(V, what).template cast<double>();
+  const TriangleMatrix Fi = validatedTriangles(F, Vd.rows(), what);
+  reportProgress(options.progress, "mean-value check", 0, 2);
+  LSCMResult res;
+  const auto loops = detail::paramCheckDiskLike(Vd, Fi, res.unreferencedVertices, what);
+  res.boundaryLoops = loops.size();
+  const std::vector<char> used = detail::paramUsedVertices(Vd.rows(), Fi);
+  reportProgress(options.progress, "mean-value solve", 1, 2);
+  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> U = detail::paramMeanValueLayout(Vd, Fi, loops, used, what);
+  detail::paramOrientAndNormalise(Vd, used, options.orientation, U);
+  reportProgress(options.progress, "mean-value solve", 2, 2);
+  res.uv = U;
+  res.method = UVMethod::MeanValue;
   res.distortion = uvDistortion(Vd, Fi, U);
   res.overlapping = countUVOverlaps(Fi, U);
   return res;
