@@ -5,6 +5,7 @@
 #include <morphage/image/gaussian_blur.hpp>
 #include <morphage/io/npy.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -165,4 +166,22 @@ TEST_CASE("gaussianBlurByLabel is a normalised convolution per region; the coars
   for (std::size_t y = 0; y < H; y += 7)
     for (std::size_t x = 0; x < W; x += 7)
       if (lab(x, y) == 1) CHECK(mk(x, y, 1) == Approx(ex(x, y, 1)).margin(1e-12));
+  // In place: the same values bit for bit, every method and sigma (0, exact, coarse grid), and
+  // unlabelled pixels zeroed; a label image without any region zeroes everything.
+  const morphage::ImageView<const std::int32_t> labels(lab.view());
+  for (const double sg : {0.0, 1.5, 5.0, 12.0})
+    for (const auto method : {morphage::BlurMethod::Exact, morphage::BlurMethod::CoarseGrid}) {
+      INFO("sigma " << sg << ", method " << int(method));
+      const auto ref = morphage::gaussianBlurByLabel(im.view(), labels, sg, method);
+      morphage::Image<double> in = im;
+      morphage::gaussianBlurByLabelInPlace(in.view(), labels, sg, method);
+      std::size_t differing = 0;
+      for (std::size_t i = 0; i < in.size(); ++i) differing += in.data()[i] != ref.data()[i] ? 1 : 0;
+      CHECK(differing == 0);
+    }
+  morphage::Image<std::int32_t> none(W, H, 1, -1);
+  morphage::Image<double> in = im;
+  morphage::gaussianBlurByLabelInPlace(in.view(), morphage::ImageView<const std::int32_t>(none.view()), 5.0);
+  CHECK(*std::max_element(in.data(), in.data() + in.size()) == 0.0);
+  CHECK(*std::min_element(in.data(), in.data() + in.size()) == 0.0);
 }

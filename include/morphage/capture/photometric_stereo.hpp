@@ -308,9 +308,10 @@ public:
     parallel_for<std::size_t>(0, H_, [&](std::size_t y) {
       double g[32][8];
       Eigen::Vector3d l[32];
+      const RowMaps rm = rowMaps(y, pre);
       for (std::size_t x = 0; x < W_; ++x) {
         if (!mask_(x, y)) continue;
-        const std::uint32_t set = litSet(x, y, C, scale, pre, g, l);
+        const std::uint32_t set = litSet(x, y, C, scale, rm, g, l);
         const int n = popcount(set);
         if (n < minLights) {
           r.lightSet(x, y) = set;
@@ -351,7 +352,6 @@ public:
     reportProgress(progress, "photometric stereo: normals", 2, 4);
 
     // low-pass correction per light-set area
-    r.normals = r.rawNormals;
     const bool haveVertex = !Nv_.empty();
     Image<std::int32_t> label(W_, H_, 1, -1);
     std::map<std::uint32_t, std::int32_t> ids;
@@ -373,26 +373,33 @@ public:
       }
     r.areas = ids.size();
     if (haveVertex && opt_.lowpassSigma > 0 && !ids.empty()) {
-      Image<float> D(W_, H_, 3 * C, 0.f);
+      // The difference to the vertex normals is blurred in the normals' own buffer, in place
+      // (at 2048^2 x 3 channels each full-size float map is 150 MB of fresh memory).
+      r.normals = Image<float>(W_, H_, 3 * C);
       parallel_for<std::size_t>(0, H_, [&](std::size_t y) {
         for (std::size_t x = 0; x < W_; ++x)
           if (label(x, y) >= 0)
             for (std::size_t c = 0; c < C; ++c)
-              for (std::size_t q = 0; q < 3; ++q) D(x, y, 3 * c + q) = Nv_(x, y, q) - r.rawNormals(x, y, 3 * c + q);
+              for (std::size_t q = 0; q < 3; ++q) r.normals(x, y, 3 * c + q) = Nv_(x, y, q) - r.rawNormals(x, y, 3 * c + q);
       }, std::size_t(16));
-      const Image<float> Db = gaussianBlurByLabel(D.view(), ImageView<const std::int32_t>(label.view()), opt_.lowpassSigma,
-                                                  opt_.lowpassMethod);
+      gaussianBlurByLabelInPlace(r.normals.view(), ImageView<const std::int32_t>(label.view()), opt_.lowpassSigma,
+                                 opt_.lowpassMethod);
       parallel_for<std::size_t>(0, H_, [&](std::size_t y) {
         for (std::size_t x = 0; x < W_; ++x) {
-          if (label(x, y) < 0) continue;
+          if (label(x, y) < 0) {
+            for (std::size_t q = 0; q < 3 * C; ++q) r.normals(x, y, q) = r.rawNormals(x, y, q);
+            continue;
+          }
           for (std::size_t c = 0; c < C; ++c) {
             float v[3];
-            for (std::size_t q = 0; q < 3; ++q) v[q] = r.rawNormals(x, y, 3 * c + q) + Db(x, y, 3 * c + q);
+            for (std::size_t q = 0; q < 3; ++q) v[q] = r.rawNormals(x, y, 3 * c + q) + r.normals(x, y, 3 * c + q);
             const float len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
             for (std::size_t q = 0; q < 3; ++q) r.normals(x, y, 3 * c + q) = len > 0 ? v[q] / len : Nv_(x, y, q);
           }
         }
       }, std::size_t(8));
+    } else {
+      r.normals = r.rawNormals;
     }
     if (haveVertex)
       for (std::size_t y = 0; y < H_; ++y)
@@ -410,9 +417,10 @@ public:
     parallel_for<std::size_t>(0, H_, [&](std::size_t y) {
       double g[32][8];
       Eigen::Vector3d l[32];
+      const RowMaps rm = rowMaps(y, pre);
       for (std::size_t x = 0; x < W_; ++x) {
         if (!mask_(x, y)) continue;
-        const std::uint32_t set = r.lightSet(x, y) ? litSet(x, y, C, scale, pre, g, l) : 0u;
+        const std::uint32_t set = r.lightSet(x, y) ? litSet(x, y, C, scale, rm, g, l) : 0u;
         if (!set) continue;
         bool all = true;
         for (std::size_t c = 0; c < C; ++c) {
@@ -531,40 +539,59 @@ private:
     std::vector<std::vector<const float*>> wt;
   };
 
-  /// Specularity-reduced radiance g[j][c] and light vectors l[j] of texel (x, y); returns the
-  /// set of lights that reach it (seen by a camera, lit).
-  std::uint32_t litSet(std::size_t x, std::size_t y, std::size_t C, double scale, const Prepared& pre, double (&g)[32][8],
+  /// One radiance map at one texel row: its pixels, its camera's visibility and border weights
+  /// (null: seen everywhere, weight 1). Gathered once per row, so the per-texel loop only offsets.
+  struct MapRow {
+    const pixel* px;
+    const std::uint8_t* vis;
+    const float* wt;
+  };
+  struct RowMaps {
+    std::vector<MapRow> rows;         ///< light j's maps are rows[first[j] .. first[j + 1])
+    std::vector<std::size_t> first;
+  };
+  RowMaps rowMaps(std::size_t y, const Prepared& pre) const {
+    RowMaps r;
+    r.first.push_back(0);
+    for (std::size_t j = 0; j < lights_.size(); ++j) {
+      for (std::size_t mi = 0; mi < maps_[j].size() && mi < 16; ++mi)
+        r.rows.push_back({maps_[j][mi].view.row(y), pre.vis[j][mi] ? pre.vis[j][mi] + y * W_ : nullptr,
+                          pre.wt[j][mi] ? pre.wt[j][mi] + y * W_ : nullptr});
+      r.first.push_back(r.rows.size());
+    }
+    return r;
+  }
+
+  /// Specularity-reduced radiance g[j][c] and light vectors l[j] of texel (x, y) (`rm`: row y's
+  /// maps); returns the set of lights that reach it (seen by a camera, lit).
+  std::uint32_t litSet(std::size_t x, std::size_t y, std::size_t C, double scale, const RowMaps& rm, double (&g)[32][8],
                        Eigen::Vector3d (&l)[32]) const {
     std::uint32_t set = 0;
-    const std::size_t t = y * W_ + x;
+    const double* P = P_.row(y) + 3 * x;
     for (std::size_t j = 0; j < lights_.size(); ++j) {
       // candidates: seen cameras with their weights
       double v[16][8], w[16];
       std::size_t k = 0;
       double wmax = 0;
-      for (std::size_t mi = 0; mi < maps_[j].size() && k < 16; ++mi) {
-        const MapRef& m = maps_[j][mi];
-        if (pre.vis[j][mi] && !pre.vis[j][mi][t]) continue;
-        bool finite = true;
-        const pixel* px = m.view.row(y) + x * C;
-        for (std::size_t c = 0; c < C; ++c) {
-          v[k][c] = double(px[c]) * scale;
-          finite = finite && std::isfinite(v[k][c]);
-        }
-        if (!finite) continue;
-        w[k] = pre.wt[j][mi] ? double(pre.wt[j][mi][t]) : 1.0;
+      for (std::size_t mi = rm.first[j]; mi < rm.first[j + 1]; ++mi) {
+        const MapRow& m = rm.rows[mi];
+        if (m.vis && !m.vis[x]) continue;
+        const pixel* px = m.px + x * C;
+        double sum = 0;  // finite iff every value is (a sum of at most 8 finite values cannot overflow)
+        for (std::size_t c = 0; c < C; ++c) sum += v[k][c] = double(px[c]) * scale;
+        if (!std::isfinite(sum)) continue;
+        w[k] = m.wt ? double(m.wt[x]) : 1.0;
         wmax = std::max(wmax, w[k]);
         ++k;
       }
       if (k == 0) continue;
       double mean = 0;
+      bool positive = true;
       for (std::size_t c = 0; c < C; ++c) {
-        double lo;
-        if (k == 1) {
-          lo = v[0][c];
-        } else {
-          double hi = -std::numeric_limits<double>::infinity();
-          for (std::size_t q = 0; q < k; ++q) hi = std::max(hi, v[q][c]);
+        double lo = v[0][c];
+        if (k > 1) {
+          double hi = v[0][c];
+          for (std::size_t q = 1; q < k; ++q) hi = std::max(hi, v[q][c]);
           lo = hi;
           for (std::size_t q = 0; q < k; ++q) {
             const double wq = wmax > 0 ? w[q] / wmax : 1.0;
@@ -573,14 +600,17 @@ private:
         }
         g[j][c] = lo;
         mean += lo;
+        positive = positive && lo > 0;
       }
-      mean /= double(C);
-      bool positive = true;
-      for (std::size_t c = 0; c < C; ++c) positive = positive && g[j][c] > 0;
       if (!positive) continue;
+      mean /= double(C);
       const bool lit = shadow_[j].empty() ? mean > opt_.shadowThreshold : shadow_[j](x, y) != 0 && mean > 0;
       if (!lit) continue;
-      l[j] = lightVector(j, x, y);
+      const PhotometricLight& L = lights_[j];
+      const Eigen::Vector3d d = L.directional ? L.direction : Eigen::Vector3d(L.position - Eigen::Vector3d(P[0], P[1], P[2]));
+      const double len = d.norm();
+      if (!(len > 0)) continue;
+      l[j] = d * (L.intensity / len);  // lightVector(j, x, y)
       if (l[j].squaredNorm() == 0) continue;
       set |= 1u << j;
     }

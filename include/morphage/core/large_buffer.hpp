@@ -71,7 +71,14 @@ struct LargeBufferAllocator {
     // interior is advised, which is all but two partial huge pages of a big block.
     void* p = std::malloc(bytes ? bytes : 1);
     if (!p) throw std::bad_alloc();
-    if (bytes >= kHuge) adviseHugePages(p, bytes);  // advisory: failure only costs speed
+    if (bytes >= kHuge) {
+      adviseHugePages(p, bytes);  // advisory: failure only costs speed
+      // First-touch faults on all cores before the (serial) construction of the elements: on a
+      // virtual machine that hands freed memory back to its host, fresh memory costs about
+      // 2 s per GB touched from one thread, half that from two (measured); pages that are
+      // already mapped cost one store each.
+      prefaultPages(p, bytes);
+    }
     return static_cast<T*>(p);
   }
   void deallocate(T* p, std::size_t) noexcept { std::free(p); }

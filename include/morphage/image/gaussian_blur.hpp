@@ -174,29 +174,32 @@ Image<T> gaussianBlur(const Image<T>& src, double sigma, BlurBorder border = Blu
   return gaussianBlur(src.view(), sigma, border);
 }
 
-/// Normalised convolution inside each labelled region: for every pixel p with label l >= 0,
-///   out(p) = sum_q G(p - q) [label(q) = l] src(q) / sum_q G(p - q) [label(q) = l],
-/// so values of other regions (and pixels with label < 0) never leak in; outside pixels
-/// (label < 0) get 0. `labels` is W x H, one channel. Returns a W x H x C image.
-/// `CoarseGrid` is used only when sigma >= 4 (smaller sigmas are evaluated exactly).
-template <class TT>
-Image<std::remove_const_t<TT>> gaussianBlurByLabel(ImageView<TT> srcIn, ImageView<const std::int32_t> labels, double sigma,
-                                                   BlurMethod method = BlurMethod::Exact) {
-  using T = std::remove_const_t<TT>;
-  const ImageView<const T> src(srcIn);
+namespace detail {
+
+// gaussianBlurByLabel into `out`, which may be `src` itself: every region reads only its own
+// pixels before any of them is written, and unlabelled pixels are zeroed last.
+template <class T>
+void blurByLabelInto(ImageView<const T> src, ImageView<const std::int32_t> labels, double sigma, BlurMethod method,
+                     ImageView<T> out) {
   static_assert(std::is_floating_point<T>::value, "morphage::gaussianBlurByLabel works on float or double images");
   const std::size_t W = src.width(), H = src.height(), C = src.channels();
   if (labels.width() != W || labels.height() != H || labels.channels() != 1)
     throw InvalidArgument("gaussianBlurByLabel: labels are " + std::to_string(labels.width()) + "x" + std::to_string(labels.height()) + "x" +
                           std::to_string(labels.channels()) + ", expected " + std::to_string(W) + "x" + std::to_string(H) + "x1");
   require(std::isfinite(sigma) && sigma >= 0, "gaussianBlurByLabel: sigma must be finite and >= 0, got " + std::to_string(sigma));
-  Image<T> out(W, H, C, T(0));
-  if (W == 0 || H == 0) return out;
+  if (W == 0 || H == 0) return;
+  const auto zeroUnlabelled = [&] {
+    parallel_for<std::size_t>(0, H, [&](std::size_t y) {
+      for (std::size_t x = 0; x < W; ++x)
+        if (labels(x, y) < 0)
+          for (std::size_t c = 0; c < C; ++c) out(x, y, c) = T(0);
+    }, std::size_t(16));
+  };
   // regions and their bounding boxes
   std::int32_t maxLabel = -1;
   for (std::size_t y = 0; y < H; ++y)
     for (std::size_t x = 0; x < W; ++x) maxLabel = std::max(maxLabel, labels(x, y));
-  if (maxLabel < 0) return out;
+  if (maxLabel < 0) return zeroUnlabelled();
   const std::size_t L = std::size_t(maxLabel) + 1;
   std::vector<long long> x0(L, (long long)W), x1(L, -1), y0(L, (long long)H), y1(L, -1);
   for (std::size_t y = 0; y < H; ++y)
@@ -211,7 +214,7 @@ Image<std::remove_const_t<TT>> gaussianBlurByLabel(ImageView<TT> srcIn, ImageVie
       for (std::size_t x = 0; x < W; ++x)
         if (labels(x, y) >= 0)
           for (std::size_t c = 0; c < C; ++c) out(x, y, c) = src(x, y, c);
-    return out;
+    return zeroUnlabelled();
   }
   const int f = (method == BlurMethod::CoarseGrid && sigma >= 4.0) ? int(std::floor(sigma / 2.0)) : 1;
   if (f == 1) {
@@ -239,7 +242,7 @@ Image<std::remove_const_t<TT>> gaussianBlurByLabel(ImageView<TT> srcIn, ImageVie
           for (std::size_t c = 0; c < C; ++c) out(gx, gy, c) = m > T(0) ? a(x, y, c) / m : T(0);
         }
     }
-    return out;
+    return zeroUnlabelled();
   }
   // coarse grid: every region's sums (values and count) in cells of f x f texels, blurred with
   // sigma_c so that box + Gaussian + bilinear tent has variance sigma^2, then interpolated back
@@ -285,7 +288,33 @@ Image<std::remove_const_t<TT>> gaussianBlurByLabel(ImageView<TT> srcIn, ImageVie
       for (std::size_t c = 0; c < C; ++c) out(x, y, c) = acc[C] > T(0) ? acc[c] / acc[C] : T(0);
     }
   }, std::size_t(8));
+  zeroUnlabelled();
+}
+
+}  // namespace detail
+
+/// Normalised convolution inside each labelled region: for every pixel p with label l >= 0,
+///   out(p) = sum_q G(p - q) [label(q) = l] src(q) / sum_q G(p - q) [label(q) = l],
+/// so values of other regions (and pixels with label < 0) never leak in; outside pixels
+/// (label < 0) get 0. `labels` is W x H, one channel. Returns a W x H x C image.
+/// `CoarseGrid` is used only when sigma >= 4 (smaller sigmas are evaluated exactly).
+template <class TT>
+Image<std::remove_const_t<TT>> gaussianBlurByLabel(ImageView<TT> src, ImageView<const std::int32_t> labels, double sigma,
+                                                   BlurMethod method = BlurMethod::Exact) {
+  using T = std::remove_const_t<TT>;
+  static_assert(std::is_floating_point<T>::value, "morphage::gaussianBlurByLabel works on float or double images");
+  Image<T> out(src.width(), src.height(), src.channels(), T(0));
+  detail::blurByLabelInto(ImageView<const T>(src), labels, sigma, method, out.view());
   return out;
+}
+
+/// gaussianBlurByLabel in place (unlabelled pixels become 0): no second full-size image, for maps
+/// of hundreds of MB.
+template <class T>
+void gaussianBlurByLabelInPlace(ImageView<T> image, ImageView<const std::int32_t> labels, double sigma,
+                                BlurMethod method = BlurMethod::Exact) {
+  static_assert(!std::is_const<T>::value, "morphage::gaussianBlurByLabelInPlace needs a mutable view");
+  detail::blurByLabelInto(ImageView<const T>(image), labels, sigma, method, image);
 }
 
 /// Normalised convolution inside one mask (nonzero = inside): gaussianBlurByLabel with one label.
