@@ -24,10 +24,12 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "morphage/capture/geometry_map.hpp"
 #include "morphage/core/error.hpp"
+#include "morphage/core/large_buffer.hpp"
 #include "morphage/core/parallel_for.hpp"
 #include "morphage/core/progress.hpp"
 #include "morphage/image/gaussian_blur.hpp"
@@ -76,47 +78,89 @@ public:
       for (std::size_t x = 0; x < W_; ++x)
         if (in_(x, y)) mass_(x / std::size_t(f_), y / std::size_t(f_)) += 1.f;
     gaussianBlur(ImageView<const float>(mass_.view()), mass_.view(), sc_, BlurBorder::Zero);
-    if (f_ > 1) {  // the bilinearly interpolated blurred mass, per texel, once
+    if (f_ > 1) {  // bilinear weights from the cell grid, per column and per row, and the blurred mass per texel, once
+      cols_.resize(W_);
+      rows_.resize(H_);
+      for (std::size_t x = 0; x < W_; ++x) cols_[x] = tap(x, cw_);
+      for (std::size_t y = 0; y < H_; ++y) rows_[y] = tap(y, ch_);
       massUp_ = Image<float>(W_, H_, 1, 0.f);
       parallel_for<std::size_t>(0, H_, [&](std::size_t y) {
         for (std::size_t x = 0; x < W_; ++x) massUp_(x, y) = up(mass_, x, y);
       }, std::size_t(16));
     }
   }
-  /// err -= its masked Gaussian average (inside the mask; outside untouched).
-  void subtractAverage(Image<float>& err) {
+  /// err -= its masked Gaussian average (inside the mask; outside untouched), with the caller's
+  /// work on the same rows in the same passes over the map: `fill(y)` writes row y of err just
+  /// before it is summed into the cells, `use(y)` reads row y just after its average is
+  /// subtracted. fill may read anything but err; use may write what fill reads only in row y.
+  template <class Fill, class Use>
+  void subtractAverage(Image<float>& err, Fill&& fill, Use&& use) {
     const std::size_t f = std::size_t(f_);
     parallel_for<std::size_t>(0, ch_, [&](std::size_t cy) {
       float* row = sum_.row(cy);
       std::fill(row, row + cw_, 0.f);
-      for (std::size_t y = cy * f; y < std::min(H_, (cy + 1) * f); ++y)
-        for (std::size_t x = 0; x < W_; ++x)
-          if (in_(x, y)) row[x / f] += err(x, y);
+      for (std::size_t y = cy * f; y < std::min(H_, (cy + 1) * f); ++y) {
+        fill(y);
+        const std::uint8_t* inr = in_.row(y);
+        const float* er = err.row(y);
+        for (std::size_t cx = 0, x = 0; cx < cw_; ++cx) {
+          float acc = row[cx];
+          for (const std::size_t xe = std::min(W_, x + f); x < xe; ++x)
+            if (inr[x]) acc += er[x];
+          row[cx] = acc;
+        }
+      }
     }, std::size_t(4));
     gaussianBlur(ImageView<const float>(sum_.view()), sum_.view(), sc_, BlurBorder::Zero);
     parallel_for<std::size_t>(0, H_, [&](std::size_t y) {
-      for (std::size_t x = 0; x < W_; ++x) {
-        if (!in_(x, y)) continue;
-        const float m = f == 1 ? mass_(x, y) : massUp_(x, y);
-        if (m > 0) err(x, y) -= (f == 1 ? sum_(x, y) : up(sum_, x, y)) / m;
+      const std::uint8_t* inr = in_.row(y);
+      float* er = err.row(y);
+      if (f == 1) {
+        for (std::size_t x = 0; x < W_; ++x)
+          if (inr[x] && mass_(x, y) > 0) er[x] -= sum_(x, y) / mass_(x, y);
+        use(y);
+        return;
       }
+      const float* mu = massUp_.row(y);
+      const Tap ty = rows_[y];
+      const float* g0 = sum_.row(ty.i0);
+      const float* g1 = sum_.row(ty.i1);
+      for (std::size_t x = 0; x < W_; ++x) {
+        if (!inr[x] || !(mu[x] > 0)) continue;
+        const Tap tx = cols_[x];
+        er[x] -= ((1 - ty.t) * ((1 - tx.t) * g0[tx.i0] + tx.t * g0[tx.i1]) + ty.t * ((1 - tx.t) * g1[tx.i0] + tx.t * g1[tx.i1])) / mu[x];
+      }
+      use(y);
     }, std::size_t(16));
+  }
+  /// err -= its masked Gaussian average.
+  void subtractAverage(Image<float>& err) {
+    subtractAverage(err, [](std::size_t) {}, [](std::size_t) {});
   }
 
 private:
-  float up(const Image<float>& g, std::size_t x, std::size_t y) const {
+  /// Linear interpolation between cells i0 and i1 (weight t on i1) for texel coordinate x.
+  struct Tap {
+    std::size_t i0, i1;
+    float t;
+  };
+  Tap tap(std::size_t x, std::size_t cells) const {
     const double half = 0.5 * double(f_ - 1);
-    const double u = std::min(std::max((double(x) - half) / f_, 0.0), double(cw_ - 1));
-    const double v = std::min(std::max((double(y) - half) / f_, 0.0), double(ch_ - 1));
-    const std::size_t x0 = std::size_t(u), y0 = std::size_t(v), x1 = std::min(x0 + 1, cw_ - 1), y1 = std::min(y0 + 1, ch_ - 1);
-    const float tx = float(u - double(x0)), ty = float(v - double(y0));
-    return (1 - ty) * ((1 - tx) * g(x0, y0) + tx * g(x1, y0)) + ty * ((1 - tx) * g(x0, y1) + tx * g(x1, y1));
+    const double u = std::min(std::max((double(x) - half) / f_, 0.0), double(cells - 1));
+    const std::size_t i0 = std::size_t(u);
+    return {i0, std::min(i0 + 1, cells - 1), float(u - double(i0))};
+  }
+  float up(const Image<float>& g, std::size_t x, std::size_t y) const {
+    const Tap tx = cols_[x], ty = rows_[y];
+    return (1 - ty.t) * ((1 - tx.t) * g(tx.i0, ty.i0) + tx.t * g(tx.i1, ty.i0)) +
+           ty.t * ((1 - tx.t) * g(tx.i0, ty.i1) + tx.t * g(tx.i1, ty.i1));
   }
   const Image<std::uint8_t>& in_;
   std::size_t W_, H_, cw_ = 0, ch_ = 0;
   int f_ = 1;
   double sc_ = 0;
   Image<float> sum_, mass_, massUp_;
+  std::vector<Tap> cols_, rows_;
 };
 }  // namespace detail
 
@@ -149,157 +193,198 @@ SurfaceRefinementResult refineSurface(ImageView<const S> positions, ImageView<co
           "refineSurface: iterations, errorSigma and diagonalWeight must be >= 0");
   const std::size_t C = normals.channels() / 3, T = W * H;
   Image<std::uint8_t> in(W, H, 1, 1);
-  for (std::size_t y = 0; y < H; ++y)
-    for (std::size_t x = 0; x < W; ++x) in(x, y) = mask.empty() || mask(x, y) ? 1 : 0;
-
   Image<float> P0(W, H, 3), A(W, H, 3);
-  for (std::size_t y = 0; y < H; ++y)
+  // Conversion and checks in parallel; the first bad texel in row order is reported.
+  std::vector<std::pair<std::size_t, int>> bad(H, {W, 0});  // per row: first bad x, what
+  parallel_for<std::size_t>(0, H, [&](std::size_t y) {
     for (std::size_t x = 0; x < W; ++x) {
+      in(x, y) = mask.empty() || mask(x, y) ? 1 : 0;
       if (!in(x, y)) continue;
       for (std::size_t c = 0; c < 3; ++c) {
         P0(x, y, c) = float(positions(x, y, c));
         A(x, y, c) = float(axes(x, y, c));
       }
-      for (std::size_t c = 0; c < 3 * C; ++c)
-        if (!std::isfinite(double(normals(x, y, c))))
-          throw InvalidArgument("refineSurface: non-finite normal at texel (" + std::to_string(x) + ", " + std::to_string(y) + ")");
-      if (!std::isfinite(P0(x, y, 0) + P0(x, y, 1) + P0(x, y, 2)))
-        throw InvalidArgument("refineSurface: non-finite position at texel (" + std::to_string(x) + ", " + std::to_string(y) + ")");
-      if (!detail::srUnit(&A(x, y, 0)))
-        throw InvalidArgument("refineSurface: zero or non-finite axis at texel (" + std::to_string(x) + ", " + std::to_string(y) + ")");
+      int what = 0;
+      for (std::size_t c = 0; c < 3 * C && !what; ++c)
+        if (!std::isfinite(double(normals(x, y, c)))) what = 1;
+      if (!what && !std::isfinite(P0(x, y, 0) + P0(x, y, 1) + P0(x, y, 2))) what = 2;
+      if (!what && !detail::srUnit(&A(x, y, 0))) what = 3;
+      if (what) {
+        bad[y] = {x, what};
+        return;
+      }
     }
+  }, std::size_t(16));
+  for (std::size_t y = 0; y < H; ++y) {
+    if (!bad[y].second) continue;
+    static const char* const kind[] = {"", "non-finite normal", "non-finite position", "zero or non-finite axis"};
+    throw InvalidArgument(std::string("refineSurface: ") + kind[bad[y].second] + " at texel (" + std::to_string(bad[y].first) +
+                          ", " + std::to_string(y) + ")");
+  }
 
   SurfaceRefinementResult res;
   res.positions = Image<float>(W, H, 3 * C, 0.f);
   res.displacement = Image<float>(W, H, C, 0.f);
   res.rmsUpdate.assign(std::size_t(opt.iterations), 0.0);
-  // Normals between texels, 3 per texel: E (to the right neighbour), S (to the one below) and
-  // D (the cell x..x+1, y..y+1: both diagonals through it). Zero = no normal there.
-  Image<float> E(W, H, 3, 0.f), Sv(W, H, 3, 0.f), D(W, H, 3, 0.f);
-  Image<float> coef(W, H, 8, 0.f);  // per direction: weight / <A, n_ts> / sum of the usable weights
-  Image<float> P(W, H, 3), err(W, H, 1, 0.f), Nc(W, H, 3, 0.f);
+  Image<float> beta(W, H, 8, 0.f);  // the error's stencil, see below
+  Image<float> Bm(W, H, 1, 0.f), alpha(W, H, 1, 0.f), err(W, H, 1, 0.f), Nc(W, H, 3, 0.f);
+  LargeVector<float> h((W + 2) * (H + 2), 0.f);  // offsets along the axes, padded
+  std::vector<double> rowSq(H, 0.0);
+  std::vector<std::size_t> rowN(H, 0);
   Image<std::uint8_t> nok(W, H, 1, 0);
   detail::SrMaskedAverage average(in, opt.errorSigma, opt.errorBlur);
   const float wd = float(opt.diagonalWeight), minCos = float(opt.minAxisCosine);
   const std::size_t totalSteps = C * std::size_t(std::max(1, opt.iterations));
-  // the 8 neighbours: offset and which stored normal lies between (array, texel offset)
+  // the 8 neighbours' offsets, and the top-left texel of the pair (k < 4: right, left, below,
+  // above) or of the 2 x 2 cell (diagonals) whose normals give n_ts
   const int ndx[8] = {1, -1, 0, 0, 1, -1, 1, -1}, ndy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
-  // normal of neighbour d of texel (x, y): E(x,y), E(x-1,y), S(x,y), S(x,y-1), D(x,y), D(x-1,y), D(x,y-1), D(x-1,y-1)
   const int nsx[8] = {0, -1, 0, 0, 0, -1, 0, -1}, nsy[8] = {0, 0, 0, -1, 0, 0, -1, -1};
   for (std::size_t ch = 0; ch < C; ++ch) {
-    for (std::size_t y = 0; y < H; ++y)
+    parallel_for<std::size_t>(0, H, [&](std::size_t y) {
       for (std::size_t x = 0; x < W; ++x) {
         if (!in(x, y)) continue;
         for (std::size_t c = 0; c < 3; ++c) Nc(x, y, c) = float(normals(x, y, 3 * ch + c));
         nok(x, y) = detail::srUnit(&Nc(x, y, 0)) ? 1 : 0;
       }
+    }, std::size_t(16));
     auto good = [&](std::size_t x, std::size_t y) { return x < W && y < H && in(x, y) && nok(x, y); };
-    parallel_for<std::size_t>(0, H, [&](std::size_t y) {
-      for (std::size_t x = 0; x < W; ++x) {
-        float* e = &E(x, y, 0);
-        float* s = &Sv(x, y, 0);
-        float* d = &D(x, y, 0);
-        for (int q = 0; q < 3; ++q) e[q] = s[q] = d[q] = 0.f;
-        if (!good(x, y)) continue;
-        if (good(x + 1, y)) {
-          for (std::size_t q = 0; q < 3; ++q) e[q] = Nc(x, y, q) + Nc(x + 1, y, q);
-          if (!detail::srUnit(e)) e[0] = e[1] = e[2] = 0.f;
-        }
-        if (good(x, y + 1)) {
-          for (std::size_t q = 0; q < 3; ++q) s[q] = Nc(x, y, q) + Nc(x, y + 1, q);
-          if (!detail::srUnit(s)) s[0] = s[1] = s[2] = 0.f;
-        }
-        if (good(x + 1, y) && good(x, y + 1) && good(x + 1, y + 1)) {
-          for (std::size_t q = 0; q < 3; ++q) d[q] = Nc(x, y, q) + Nc(x + 1, y, q) + Nc(x, y + 1, q) + Nc(x + 1, y + 1, q);
-          if (!detail::srUnit(d)) d[0] = d[1] = d[2] = 0.f;
-        }
-      }
-    }, std::size_t(8));
-    // the neighbour normal of direction k at texel (x, y), or null
-    auto between = [&](std::size_t x, std::size_t y, int k) -> const float* {
-      const long long sx = (long long)x + ndx[k], sy = (long long)y + ndy[k];
-      if (sx < 0 || sy < 0 || sx >= (long long)W || sy >= (long long)H || !in(std::size_t(sx), std::size_t(sy))) return nullptr;
-      const std::size_t ax = std::size_t((long long)x + nsx[k]), ay = std::size_t((long long)y + nsy[k]);
-      const Image<float>& arr = k < 2 ? E : (k < 4 ? Sv : D);
-      const float* n = &arr(ax, ay, 0);
-      return n[0] == 0.f && n[1] == 0.f && n[2] == 0.f ? nullptr : n;
-    };
-    // per texel and direction: weight / <A, n_ts>, normalised by the usable neighbours' weights
-    // (0 for a neighbour that is missing, has no normal or is too oblique to the axis)
-    parallel_for<std::size_t>(0, H, [&](std::size_t y) {
-      for (std::size_t x = 0; x < W; ++x) {
-        float* c = &coef(x, y, 0);
-        for (int k = 0; k < 8; ++k) c[k] = 0.f;
-        if (!in(x, y)) continue;
-        float ws = 0;
-        for (int k = 0; k < 8; ++k) {
-          const float* n = between(x, y, k);
-          if (!n) continue;
-          const float an = A(x, y, 0) * n[0] + A(x, y, 1) * n[1] + A(x, y, 2) * n[2];
-          if (!(an > minCos)) continue;
-          const float w = k < 4 ? 1.f : wd;
-          c[k] = w / an;
-          ws += w;
-        }
-        if (ws > 0)
-          for (int k = 0; k < 8; ++k) c[k] /= ws;
-      }
-    }, std::size_t(8));
-
-    P = P0;
-    for (int it = 0; it < opt.iterations; ++it) {
-      parallel_for<std::size_t>(0, H, [&](std::size_t y) {
-        // normals of the 8 directions at texel x: E(x), E(x-1), S(x), S(x, y-1), D(x), D(x-1), D(x, y-1), D(x-1, y-1)
-        const float* Er = E.row(y);
-        const float* Sr = Sv.row(y);
-        const float* Su = y > 0 ? Sv.row(y - 1) : nullptr;
-        const float* Dr = D.row(y);
-        const float* Du = y > 0 ? D.row(y - 1) : nullptr;
-        const float* Pr = P.row(y);
-        const float* Pu = y > 0 ? P.row(y - 1) : nullptr;
-        const float* Pd = y + 1 < H ? P.row(y + 1) : nullptr;
-        const float* cr = coef.row(y);
-        float* er = err.row(y);
+    // n_ts, once per pair and cell: E (texel and its right neighbour), S (texel and the one
+    // below) and D (the 2 x 2 cell to the lower right: both diagonals through it) are the
+    // normalised means of those texels' normals; zero where there is none. They are made per
+    // block of rows (plus the row above the block), so no full-size map of them is needed.
+    // Per texel and direction, c_k = weight / <A, n_ts>, normalised by the usable neighbours'
+    // weights (0 for a neighbour that is missing, has no normal or is too oblique to the axis).
+    // Every texel moves along its own axis only, P = P0 + h A, so the error is affine in the
+    // scalar offsets h:
+    //   error(t) = sum_k c_k <P0(t) - P0(s_k) + h(t) A(t) - h(s_k) A(s_k), n_k>
+    //            = B(t) + alpha(t) h(t) - sum_k beta_k(t) h(s_k),
+    // B = sum_k c_k <P0(t) - P0(s_k), n_k>, alpha = sum_k c_k <A(t), n_k> (1 where any neighbour
+    // is usable), beta_k = c_k <A(s_k), n_k>: a 9-point stencil on one float per texel instead of
+    // eight 3-vector differences and dot products. `beta` holds the 8 beta_k.
+    constexpr std::size_t blockRows = 32;
+    parallel_for<std::size_t>(0, (H + blockRows - 1) / blockRows, [&](std::size_t blk) {
+      const std::size_t y0 = blk * blockRows, y1 = std::min(H, y0 + blockRows), r0 = y0 > 0 ? y0 - 1 : 0;
+      std::vector<float> esd((y1 - r0) * W * 9, 0.f);
+      const auto pairs = [&](std::size_t x, std::size_t y) { return &esd[((y - r0) * W + x) * 9]; };
+      for (std::size_t y = r0; y < y1; ++y)
         for (std::size_t x = 0; x < W; ++x) {
-          const float* c = cr + 8 * x;
-          const float* pt = Pr + 3 * x;
-          float e = 0;
-          auto term = [&](float ck, const float* ps, const float* n) {
-            e += ck * ((pt[0] - ps[0]) * n[0] + (pt[1] - ps[1]) * n[1] + (pt[2] - ps[2]) * n[2]);
-          };
-          if (c[0] != 0.f) term(c[0], pt + 3, Er + 3 * x);
-          if (c[1] != 0.f) term(c[1], pt - 3, Er + 3 * x - 3);
-          if (c[2] != 0.f) term(c[2], Pd + 3 * x, Sr + 3 * x);
-          if (c[3] != 0.f) term(c[3], Pu + 3 * x, Su + 3 * x);
-          if (c[4] != 0.f) term(c[4], Pd + 3 * x + 3, Dr + 3 * x);
-          if (c[5] != 0.f) term(c[5], Pd + 3 * x - 3, Dr + 3 * x - 3);
-          if (c[6] != 0.f) term(c[6], Pu + 3 * x + 3, Du + 3 * x);
-          if (c[7] != 0.f) term(c[7], Pu + 3 * x - 3, Du + 3 * x - 3);
-          er[x] = e;
+          if (!good(x, y)) continue;
+          float* e = pairs(x, y);
+          float* sv = e + 3;
+          float* d = e + 6;
+          if (good(x + 1, y)) {
+            for (std::size_t q = 0; q < 3; ++q) e[q] = Nc(x, y, q) + Nc(x + 1, y, q);
+            if (!detail::srUnit(e)) e[0] = e[1] = e[2] = 0.f;
+          }
+          if (good(x, y + 1)) {
+            for (std::size_t q = 0; q < 3; ++q) sv[q] = Nc(x, y, q) + Nc(x, y + 1, q);
+            if (!detail::srUnit(sv)) sv[0] = sv[1] = sv[2] = 0.f;
+          }
+          if (good(x + 1, y) && good(x, y + 1) && good(x + 1, y + 1)) {
+            for (std::size_t q = 0; q < 3; ++q) d[q] = Nc(x, y, q) + Nc(x + 1, y, q) + Nc(x, y + 1, q) + Nc(x + 1, y + 1, q);
+            if (!detail::srUnit(d)) d[0] = d[1] = d[2] = 0.f;
+          }
         }
-      }, std::size_t(8));
-      if (opt.errorSigma > 0) average.subtractAverage(err);
+      for (std::size_t y = y0; y < y1; ++y)
+        for (std::size_t x = 0; x < W; ++x) {
+          float* c = &beta(x, y, 0);
+          for (int k = 0; k < 8; ++k) c[k] = 0.f;
+          Bm(x, y) = alpha(x, y) = 0.f;
+          if (!in(x, y)) continue;
+          const float* nk[8] = {};
+          float ws = 0;
+          for (int k = 0; k < 8; ++k) {
+            const long long sx = (long long)x + ndx[k], sy = (long long)y + ndy[k];
+            if (sx < 0 || sy < 0 || sx >= (long long)W || sy >= (long long)H || !in(std::size_t(sx), std::size_t(sy))) continue;
+            const float* n = pairs(std::size_t((long long)x + nsx[k]), std::size_t((long long)y + nsy[k])) + (k < 2 ? 0 : k < 4 ? 3 : 6);
+            if (n[0] == 0.f && n[1] == 0.f && n[2] == 0.f) continue;
+            const float an = A(x, y, 0) * n[0] + A(x, y, 1) * n[1] + A(x, y, 2) * n[2];
+            if (!(an > minCos)) continue;
+            const float w = k < 4 ? 1.f : wd;
+            c[k] = w / an;
+            ws += w;
+            nk[k] = n;
+          }
+          if (!(ws > 0)) continue;
+          float b = 0, al = 0;
+          for (int k = 0; k < 8; ++k) {
+            if (c[k] == 0.f) continue;
+            c[k] /= ws;
+            const float* n = nk[k];
+            const std::size_t sx = std::size_t((long long)x + ndx[k]), sy = std::size_t((long long)y + ndy[k]);
+            float dp = 0, at = 0, as = 0;
+            for (std::size_t q = 0; q < 3; ++q) {
+              dp += (P0(x, y, q) - P0(sx, sy, q)) * n[q];
+              at += A(x, y, q) * n[q];
+              as += A(sx, sy, q) * n[q];
+            }
+            b += c[k] * dp;
+            al += c[k] * at;
+            c[k] *= as;
+          }
+          Bm(x, y) = b;
+          alpha(x, y) = al;
+        }
+    }, std::size_t(1));
+
+    // h on a map padded by one texel of zeros: neighbours outside the map have beta = 0, so the
+    // stencil needs no bounds tests.
+    const std::size_t PW = W + 2;
+    std::fill(h.begin(), h.end(), 0.f);
+    auto hAt = [&](std::size_t x, std::size_t y) -> float& { return h[(y + 1) * PW + x + 1]; };
+    // one iteration: the error of row y (the stencil; reads h), then, once the average is
+    // removed, the update of row y (writes h's row y only) with the per-row sums of the squared
+    // update, added in row order (the same RMS for any thread count)
+    const auto errorRow = [&](std::size_t y) {
+      const float* hu = &h[y * PW + 1];
+      const float* hr = &h[(y + 1) * PW + 1];
+      const float* hd = &h[(y + 2) * PW + 1];
+      const float* br = beta.row(y);
+      const float* Br = Bm.row(y);
+      const float* ar = alpha.row(y);
+      float* er = err.row(y);
+      for (std::size_t x = 0; x < W; ++x) {
+        const float* c = br + 8 * x;
+        er[x] = Br[x] + ar[x] * hr[x] -
+                (c[0] * hr[x + 1] + c[1] * hr[x - 1] + c[2] * hd[x] + c[3] * hu[x] + c[4] * hd[x + 1] + c[5] * hd[x - 1] +
+                 c[6] * hu[x + 1] + c[7] * hu[x - 1]);
+      }
+    };
+    const auto updateRow = [&](std::size_t y) {
       double sq = 0;
       std::size_t n = 0;
-      for (std::size_t t = 0; t < T; ++t) {
-        if (!in.pixels()[t]) continue;
-        const float e = err.pixels()[t];
-        for (std::size_t q = 0; q < 3; ++q) P.pixels()[t * 3 + q] -= e * A.pixels()[t * 3 + q];
-        sq += double(e) * e, ++n;
+      const std::uint8_t* inr = in.row(y);
+      const float* er = err.row(y);
+      float* hr = &h[(y + 1) * PW + 1];
+      for (std::size_t x = 0; x < W; ++x) {
+        if (!inr[x]) continue;
+        hr[x] -= er[x];
+        sq += double(er[x]) * er[x], ++n;
       }
+      rowSq[y] = sq;
+      rowN[y] = n;
+    };
+    for (int it = 0; it < opt.iterations; ++it) {
+      if (opt.errorSigma > 0) {
+        average.subtractAverage(err, errorRow, updateRow);
+      } else {
+        parallel_for<std::size_t>(0, H, errorRow, std::size_t(8));
+        parallel_for<std::size_t>(0, H, updateRow, std::size_t(16));
+      }
+      double sq = 0;
+      std::size_t n = 0;
+      for (std::size_t y = 0; y < H; ++y) sq += rowSq[y], n += rowN[y];
       res.rmsUpdate[std::size_t(it)] += n ? sq / double(n) / double(C) : 0.0;
       reportProgress(progress, "surface refinement", ch * std::size_t(opt.iterations) + std::size_t(it) + 1, totalSteps);
     }
-    for (std::size_t y = 0; y < H; ++y)
+    parallel_for<std::size_t>(0, H, [&](std::size_t y) {
       for (std::size_t x = 0; x < W; ++x) {
         if (!in(x, y)) continue;
-        float d = 0;
-        for (std::size_t q = 0; q < 3; ++q) {
-          res.positions(x, y, 3 * ch + q) = P(x, y, q);
-          d += (P(x, y, q) - P0(x, y, q)) * A(x, y, q);
-        }
+        const float d = hAt(x, y);
+        for (std::size_t q = 0; q < 3; ++q) res.positions(x, y, 3 * ch + q) = P0(x, y, q) + d * A(x, y, q);
         res.displacement(x, y, ch) = d;
       }
+    }, std::size_t(16));
   }
   for (double& v : res.rmsUpdate) v = std::sqrt(v);
   Image<std::uint8_t> m255(W, H, 1, 0);
