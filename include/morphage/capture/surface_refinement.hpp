@@ -264,7 +264,8 @@ SurfaceRefinementResult refineSurface(ImageView<const S> positions, ImageView<co
     constexpr std::size_t blockRows = 32;
     parallel_for<std::size_t>(0, (H + blockRows - 1) / blockRows, [&](std::size_t blk) {
       const std::size_t y0 = blk * blockRows, y1 = std::min(H, y0 + blockRows), r0 = y0 > 0 ? y0 - 1 : 0;
-      std::vector<float> esd((y1 - r0) * W * 9, 0.f);
+      thread_local std::vector<float> esd;  // reused: a fresh 2.4 MB block per row block page-faulted
+      esd.assign((y1 - r0) * W * 9, 0.f);
       const auto pairs = [&](std::size_t x, std::size_t y) { return &esd[((y - r0) * W + x) * 9]; };
       for (std::size_t y = r0; y < y1; ++y)
         for (std::size_t x = 0; x < W; ++x) {
@@ -307,9 +308,10 @@ SurfaceRefinementResult refineSurface(ImageView<const S> positions, ImageView<co
           }
           if (!(ws > 0)) continue;
           float b = 0, al = 0;
+          const float inv = 1.f / ws;
           for (int k = 0; k < 8; ++k) {
             if (c[k] == 0.f) continue;
-            c[k] /= ws;
+            c[k] *= inv;
             const float* n = nk[k];
             const std::size_t sx = std::size_t((long long)x + ndx[k]), sy = std::size_t((long long)y + ndy[k]);
             float dp = 0, at = 0, as = 0;
