@@ -5,8 +5,14 @@
 
 #include <morphage/capture/surface_refinement.hpp>
 #include <morphage/core/random.hpp>
+#include <morphage/image/gaussian_blur.hpp>
 
+#include <algorithm>
 #include <cmath>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 namespace {
 constexpr double srTestPi = 3.14159265358979323846;
@@ -142,4 +148,125 @@ TEST_CASE("refineSurface keeps a geometry that already matches its normal map; b
   CHECK_THROWS_WITH(morphage::refineSurface(morphage::ImageView<const double>(P.view()), morphage::ImageView<const double>(A.view()),
                                             morphage::ImageView<const float>(Nm.view())),
                     Catch::Contains("(20, 20)"));
+}
+
+namespace {
+// Algorithm 2 as the thesis writes it, in double, texel by texel: the error of every texel from
+// its 8 neighbours' positions (direct weight 1, diagonal 0.5, normalised over the usable ones),
+// its masked Gaussian average removed (normalised convolution with the exact kernel), and every
+// texel moved along its axis. An independent reference for the header's stencil formulation.
+morphage::Image<double> srTestReference(const morphage::Image<double>& P0, const morphage::Image<double>& A,
+                                        const morphage::Image<float>& Nm, const morphage::Image<std::uint8_t>& mask, int iterations,
+                                        double sigma) {
+  const std::size_t W = P0.width(), H = P0.height();
+  auto inside = [&](long long x, long long y) { return x >= 0 && y >= 0 && x < (long long)W && y < (long long)H && mask(std::size_t(x), std::size_t(y)); };
+  auto nrm = [&](long long x, long long y) {
+    return Eigen::Vector3d(Nm(std::size_t(x), std::size_t(y), 0), Nm(std::size_t(x), std::size_t(y), 1), Nm(std::size_t(x), std::size_t(y), 2)).normalized();
+  };
+  auto vec = [](const morphage::Image<double>& I, long long x, long long y) {
+    return Eigen::Vector3d(I(std::size_t(x), std::size_t(y), 0), I(std::size_t(x), std::size_t(y), 1), I(std::size_t(x), std::size_t(y), 2));
+  };
+  morphage::Image<double> P = P0;
+  morphage::Image<std::int32_t> label(W, H, 1, -1);
+  for (std::size_t y = 0; y < H; ++y)
+    for (std::size_t x = 0; x < W; ++x)
+      if (mask(x, y)) label(x, y) = 0;
+  const int dx[8] = {1, -1, 0, 0, 1, -1, 1, -1}, dy[8] = {0, 0, 1, -1, 1, 1, -1, -1};
+  for (int it = 0; it < iterations; ++it) {
+    morphage::Image<double> err(W, H, 1, 0.0);
+    for (long long y = 0; y < (long long)H; ++y)
+      for (long long x = 0; x < (long long)W; ++x) {
+        if (!inside(x, y)) continue;
+        double e = 0, ws = 0;
+        for (int k = 0; k < 8; ++k) {
+          const long long sx = x + dx[k], sy = y + dy[k];
+          if (!inside(sx, sy)) continue;
+          Eigen::Vector3d n;
+          if (k < 4) {
+            n = nrm(x, y) + nrm(sx, sy);
+          } else {  // the 2 x 2 cell between the two texels
+            if (!inside(sx, y) || !inside(x, sy)) continue;
+            n = nrm(x, y) + nrm(sx, y) + nrm(x, sy) + nrm(sx, sy);
+          }
+          n.normalize();
+          const Eigen::Vector3d a = vec(A, x, y).normalized();
+          const double an = a.dot(n);
+          if (!(an > 0.2)) continue;
+          const double w = k < 4 ? 1.0 : 0.5;
+          e += w * (vec(P, x, y) - vec(P, sx, sy)).dot(n) / an;
+          ws += w;
+        }
+        err(std::size_t(x), std::size_t(y)) = ws > 0 ? e / ws : 0.0;
+      }
+    const auto avg = morphage::gaussianBlurByLabel(err.view(), morphage::ImageView<const std::int32_t>(label.view()), sigma);
+    for (std::size_t y = 0; y < H; ++y)
+      for (std::size_t x = 0; x < W; ++x) {
+        if (!mask(x, y)) continue;
+        const double e = err(x, y) - avg(x, y);
+        const Eigen::Vector3d a = vec(A, (long long)x, (long long)y).normalized();
+        for (std::size_t q = 0; q < 3; ++q) P(x, y, q) -= e * a[Eigen::Index(q)];
+      }
+  }
+  return P;
+}
+}  // namespace
+
+TEST_CASE("refineSurface equals Algorithm 2 evaluated texel by texel, at any thread count", "[capture][surface_refinement]") {
+  // A bumpy surface with tilted, varying axes, a noisy normal map and a mask with a hole and a
+  // ragged edge.
+  const std::size_t W = 56, H = 44;
+  morphage::Image<double> P0(W, H, 3), A(W, H, 3);
+  morphage::Image<float> Nm(W, H, 3);
+  morphage::Image<std::uint8_t> mask(W, H, 1, 1);
+  morphage::Random rng(11);
+  for (std::size_t y = 0; y < H; ++y)
+    for (std::size_t x = 0; x < W; ++x) {
+      const double u = double(x) / W, v = double(y) / H;
+      P0(x, y, 0) = u, P0(x, y, 1) = v, P0(x, y, 2) = 0.05 * std::sin(7 * u) * std::cos(5 * v);
+      const Eigen::Vector3d a = Eigen::Vector3d(0.2 * std::sin(3 * v), 0.15 * std::cos(2 * u), 1).normalized();
+      for (std::size_t q = 0; q < 3; ++q) A(x, y, q) = a[Eigen::Index(q)];
+      const Eigen::Vector3d n = (Eigen::Vector3d(-0.3 * std::cos(11 * u), 0.25 * std::sin(9 * v), 1) +
+                                 0.05 * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal())).normalized();
+      for (std::size_t q = 0; q < 3; ++q) Nm(x, y, q) = float(n[Eigen::Index(q)]);
+      const double du = u - 0.4, dv = v - 0.5;
+      if (du * du + dv * dv < 0.01 || x + y % 5 < 3) mask(x, y) = 0;
+    }
+  for (const double sigma : {1.5, 3.0}) {
+    INFO("errorSigma " << sigma);
+    morphage::SurfaceRefinementOptions o;
+    o.iterations = 6;
+    o.errorSigma = sigma;
+    o.errorBlur = morphage::BlurMethod::Exact;
+    const auto res = morphage::refineSurface(morphage::ImageView<const double>(P0.view()), morphage::ImageView<const double>(A.view()),
+                                             morphage::ImageView<const float>(Nm.view()), morphage::ImageView<const std::uint8_t>(mask.view()), o);
+    const auto ref = srTestReference(P0, A, Nm, mask, o.iterations, sigma);
+    double maxDiff = 0, maxMove = 0;
+    for (std::size_t y = 0; y < H; ++y)
+      for (std::size_t x = 0; x < W; ++x) {
+        if (!mask(x, y)) continue;
+        for (std::size_t q = 0; q < 3; ++q) {
+          maxDiff = std::max(maxDiff, std::abs(double(res.positions(x, y, q)) - ref(x, y, q)));
+          maxMove = std::max(maxMove, std::abs(ref(x, y, q) - P0(x, y, q)));
+        }
+      }
+    INFO("max difference " << maxDiff << ", max movement " << maxMove);
+    CHECK(maxMove > 1e-3);            // the refinement does move the surface
+    CHECK(maxDiff < 1e-4 * maxMove);  // float against double
+  }
+  // The same bits with one thread as with all.
+  morphage::SurfaceRefinementOptions o;
+  o.iterations = 10;
+  const auto all = morphage::refineSurface(morphage::ImageView<const double>(P0.view()), morphage::ImageView<const double>(A.view()),
+                                           morphage::ImageView<const float>(Nm.view()), morphage::ImageView<const std::uint8_t>(mask.view()), o);
+#if defined(_OPENMP)
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+#endif
+  const auto one = morphage::refineSurface(morphage::ImageView<const double>(P0.view()), morphage::ImageView<const double>(A.view()),
+                                           morphage::ImageView<const float>(Nm.view()), morphage::ImageView<const std::uint8_t>(mask.view()), o);
+#if defined(_OPENMP)
+  omp_set_num_threads(threads);
+#endif
+  CHECK(std::equal(all.positions.data(), all.positions.data() + all.positions.size(), one.positions.data()));
+  CHECK(all.rmsUpdate == one.rmsUpdate);
 }
