@@ -5,6 +5,11 @@
 #include <morphage/io/image_io.hpp>
 
 #include <cmath>
+#include <utility>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 #include <functional>
 #include <string>
 #include <vector>
@@ -172,6 +177,35 @@ TEST_CASE("imageQuilting: deterministic for a seed, any channel count, exact siz
   // every output value comes from the input
   const auto& src = in.pixels();
   for (std::size_t i = 0; i < a.size(); i += 37) CHECK(std::find(src.begin(), src.end(), a.pixels()[i]) != src.end());
+}
+
+TEST_CASE("imageQuilting: the same output at one thread as at all, for overlaps beyond half a patch", "[image][quilting]") {
+  // Patches are placed in waves of mutually independent patches, each from its own random
+  // stream: neither the thread count nor the order within a wave may change a bit. Overlaps
+  // above half the patch make a patch depend on two patches to either side in the row above.
+  Random rng(8);
+  Image<float> in(64, 56, 3);
+  for (float& v : in.pixels()) v = float(rng.uniform());
+  for (const auto& po : std::vector<std::pair<std::size_t, std::size_t>>{{12, 4}, {16, 10}, {8, 7}})
+    for (const std::size_t levels : {std::size_t(0), std::size_t(1)}) {
+      if (levels && (po.first % 2 || po.second < 2)) continue;
+      INFO("patch " << po.first << ", overlap " << po.second << ", levels " << levels);
+      ImageQuiltingOptions o;
+      o.patchSize = po.first;
+      o.overlap = po.second;
+      o.searchLevels = levels;
+      o.seed = 21;
+      const auto all = imageQuilting(in, 97, 61, o);
+#if defined(_OPENMP)
+      const int threads = omp_get_max_threads();
+      omp_set_num_threads(1);
+#endif
+      const auto one = imageQuilting(in, 97, 61, o);
+#if defined(_OPENMP)
+      omp_set_num_threads(threads);
+#endif
+      CHECK(all.pixels() == one.pixels());
+    }
 }
 
 TEST_CASE("imageQuilting: tolerance 0 on a tiled input continues the exact continuation", "[image][quilting]") {

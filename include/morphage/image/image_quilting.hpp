@@ -43,7 +43,7 @@ struct ImageQuiltingOptions {
   /// tolerance rule applied among those. Needs overlap >= 2^L and patch divisible by 2^L.
   std::size_t searchLevels = 0;
   std::size_t refineCandidates = 16;  ///< coarse candidates refined at full resolution (searchLevels > 0)
-  ProgressCallback progress;    ///< called once per patch row; return false to cancel
+  ProgressCallback progress;    ///< called every few waves of patches; return false to cancel
 };
 
 namespace detail {
@@ -216,138 +216,156 @@ Image<std::remove_const_t<TT>> imageQuilting(ImageView<TT> inputView, std::size_
   const std::size_t Pc = P / f, Oc = O / f;
 
   const std::size_t Nu = W - P + 1, Nv = H - P + 1;  // candidates per row / column
-  std::vector<double> err, cerr;
-  Random rng(opt.seed);
-  std::vector<std::size_t> pool, order;
-  std::vector<detail::QuiltTap> taps, ctaps;
-  std::vector<float> tmpl;
-  std::vector<std::pair<double, std::size_t>> refined;
-
-  for (std::size_t gy = 0; gy < ny; ++gy) {
-    reportProgress(opt.progress, "quilting", gy, ny);
-    for (std::size_t gx = 0; gx < nx; ++gx) {
-      const std::size_t ox = gx * S, oy = gy * S;
-      std::size_t su, sv;
-      if (gx == 0 && gy == 0) {
-        su = std::size_t(rng.uniformInt(Nu));
-        sv = std::size_t(rng.uniformInt(Nv));
-      } else {
-        const bool left = gx > 0, top = gy > 0;
-        // template taps over the L-shaped overlap
-        taps.clear();
-        double B = 0;
-        for (std::size_t y = 0; y < P; ++y)
-          for (std::size_t x = 0; x < P; ++x) {
-            if (!((left && x < O) || (top && y < O))) continue;
-            for (std::size_t c = 0; c < C; ++c) {
-              const float t = float(canvas(ox + x, oy + y, c));
-              B += double(t) * double(t);
-              taps.push_back({x, y, c, t});
-            }
-          }
-        refined.clear();
-        if (!coarse) {
-          detail::quiltSearchErrors(full, P, O, left, top, taps, B, err);
-          for (std::size_t i = 0; i < err.size(); ++i) refined.emplace_back(err[i], i);
-        } else {
-          tmpl.assign(C * P * P, 0.0f);  // planar template for the full-resolution refinement
-          for (std::size_t y = 0; y < P; ++y)
-            for (std::size_t x = 0; x < P; ++x)
-              for (std::size_t c = 0; c < C; ++c) tmpl[(c * P + y) * P + x] = float(canvas(ox + x, oy + y, c));
-          ctaps.clear();
-          double Bc = 0;
-          const float inv = 1.0f / float(f * f);
-          for (std::size_t y = 0; y < Pc; ++y)
-            for (std::size_t x = 0; x < Pc; ++x) {
-              if (!((left && x < Oc) || (top && y < Oc))) continue;
-              for (std::size_t c = 0; c < C; ++c) {
-                float t = 0;
-                for (std::size_t j = 0; j < f; ++j)
-                  for (std::size_t i = 0; i < f; ++i) t += float(canvas(ox + x * f + i, oy + y * f + j, c));
-                t *= inv;
-                Bc += double(t) * double(t);
-                ctaps.push_back({x, y, c, t});
-              }
-            }
-          detail::quiltSearchErrors(small, Pc, Oc, left, top, ctaps, Bc, cerr);
-          const std::size_t Ncu = small.W - Pc + 1;
-          order.resize(cerr.size());
-          for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-          const std::size_t K = std::min(opt.refineCandidates, order.size());
-          std::partial_sort(order.begin(), order.begin() + std::ptrdiff_t(K), order.end(), [&](std::size_t a, std::size_t b) {
-            return cerr[a] < cerr[b] || (cerr[a] == cerr[b] && a < b);
-          });
-          std::sort(order.begin(), order.begin() + std::ptrdiff_t(K));  // raster order: deterministic pool
-          // exact SSD under each of the K best coarse candidates (serial: a parallel region per
-          // patch costs more than these ~0.3 M multiply-adds on a shared machine)
-          const std::size_t ff = f * f;
-          refined.assign(K * ff, {std::numeric_limits<double>::infinity(), 0});
-          for (std::size_t k = 0; k < K; ++k) {
-            const std::size_t U = order[k] % Ncu, V = order[k] / Ncu;
-            for (std::size_t dv = 0; dv < f; ++dv)
-              for (std::size_t du = 0; du < f; ++du) {
-                const std::size_t u = U * f + du, v = V * f + dv;
-                if (u >= Nu || v >= Nv) continue;
-                // rows of the mask: y < O the whole patch width (if top), else the left O columns
-                double e = 0;
-                for (std::size_t c = 0; c < C; ++c)
-                  for (std::size_t y = 0; y < P; ++y) {
-                    const std::size_t w = (top && y < O) ? P : (left ? O : 0);
-                    const float* __restrict a = full.planes.data() + (c * H + v + y) * W + u;
-                    const float* __restrict b = tmpl.data() + (c * P + y) * P;
-                    float r = 0;
-                    for (std::size_t x = 0; x < w; ++x) {
-                      const float d = a[x] - b[x];
-                      r += d * d;
-                    }
-                    e += double(r);
-                  }
-                refined[k * ff + dv * f + du] = {e, v * Nu + u};
-              }
-          }
-        }
-        double best = std::numeric_limits<double>::infinity();
-        for (const auto& r : refined) best = std::min(best, r.first);
-        const double thr = best * (1.0 + opt.tolerance) + 1e-9 * (B + 1e-30);
-        pool.clear();
-        for (const auto& r : refined)
-          if (r.first <= thr) pool.push_back(r.second);
-        const std::size_t pick = pool[std::size_t(rng.uniformInt(pool.size()))];
-        su = pick % Nu;
-        sv = pick / Nu;
-      }
-      // boundary cuts
-      std::vector<std::size_t> vcut(P, 0), hcut(P, 0);
-      if (opt.boundaryCut) {
-        auto pixErr = [&](std::size_t x, std::size_t y) {
-          double e = 0;
-          for (std::size_t c = 0; c < C; ++c) {
-            const double d = double(canvas(ox + x, oy + y, c)) - double(in(su + x, sv + y, c));
-            e += d * d;
-          }
-          return e;
-        };
-        std::vector<double> e(P * O);
-        if (gx > 0) {
-          for (std::size_t y = 0; y < P; ++y)
-            for (std::size_t x = 0; x < O; ++x) e[y * O + x] = pixErr(x, y);
-          vcut = detail::quiltMinimumCut(e, P, O);
-        }
-        if (gy > 0) {  // transposed: one row per output column
-          for (std::size_t x = 0; x < P; ++x)
-            for (std::size_t y = 0; y < O; ++y) e[x * O + y] = pixErr(x, y);
-          hcut = detail::quiltMinimumCut(e, P, O);
-        }
-      }
+  // Per-thread scratch of one patch placement.
+  struct Scratch {
+    std::vector<double> err, cerr, e;
+    std::vector<std::size_t> pool, order, vcut, hcut;
+    std::vector<detail::QuiltTap> taps, ctaps;
+    std::vector<float> tmpl;
+    std::vector<std::pair<double, std::size_t>> refined;
+  };
+  const auto place = [&](std::size_t gx, std::size_t gy, Scratch& sc) {
+    auto& [err, cerr, e, pool, order, vcut, hcut, taps, ctaps, tmpl, refined] = sc;
+    // Each patch draws from its own stream (seed, patch index): the result does not depend on
+    // the order in which independent patches are placed, nor on the thread count.
+    Random rng(Random::deriveSeed(opt.seed, gy * nx + gx));
+    const std::size_t ox = gx * S, oy = gy * S;
+    std::size_t su, sv;
+    if (gx == 0 && gy == 0) {
+      su = std::size_t(rng.uniformInt(Nu));
+      sv = std::size_t(rng.uniformInt(Nv));
+    } else {
+      const bool left = gx > 0, top = gy > 0;
+      // template taps over the L-shaped overlap
+      taps.clear();
+      double B = 0;
       for (std::size_t y = 0; y < P; ++y)
         for (std::size_t x = 0; x < P; ++x) {
-          if (gx > 0 && x < vcut[y]) continue;  // left of the vertical cut: keep what is there
-          if (gy > 0 && y < hcut[x]) continue;  // above the horizontal cut
-          for (std::size_t c = 0; c < C; ++c) canvas(ox + x, oy + y, c) = in(su + x, sv + y, c);
+          if (!((left && x < O) || (top && y < O))) continue;
+          for (std::size_t c = 0; c < C; ++c) {
+            const float t = float(canvas(ox + x, oy + y, c));
+            B += double(t) * double(t);
+            taps.push_back({x, y, c, t});
+          }
         }
+      refined.clear();
+      if (!coarse) {
+        detail::quiltSearchErrors(full, P, O, left, top, taps, B, err);
+        for (std::size_t i = 0; i < err.size(); ++i) refined.emplace_back(err[i], i);
+      } else {
+        tmpl.assign(C * P * P, 0.0f);  // planar template for the full-resolution refinement
+        for (std::size_t y = 0; y < P; ++y)
+          for (std::size_t x = 0; x < P; ++x)
+            for (std::size_t c = 0; c < C; ++c) tmpl[(c * P + y) * P + x] = float(canvas(ox + x, oy + y, c));
+        ctaps.clear();
+        double Bc = 0;
+        const float inv = 1.0f / float(f * f);
+        for (std::size_t y = 0; y < Pc; ++y)
+          for (std::size_t x = 0; x < Pc; ++x) {
+            if (!((left && x < Oc) || (top && y < Oc))) continue;
+            for (std::size_t c = 0; c < C; ++c) {
+              float t = 0;
+              for (std::size_t j = 0; j < f; ++j)
+                for (std::size_t i = 0; i < f; ++i) t += float(canvas(ox + x * f + i, oy + y * f + j, c));
+              t *= inv;
+              Bc += double(t) * double(t);
+              ctaps.push_back({x, y, c, t});
+            }
+          }
+        detail::quiltSearchErrors(small, Pc, Oc, left, top, ctaps, Bc, cerr);
+        const std::size_t Ncu = small.W - Pc + 1;
+        order.resize(cerr.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+        const std::size_t K = std::min(opt.refineCandidates, order.size());
+        std::partial_sort(order.begin(), order.begin() + std::ptrdiff_t(K), order.end(), [&](std::size_t a, std::size_t b) {
+          return cerr[a] < cerr[b] || (cerr[a] == cerr[b] && a < b);
+        });
+        std::sort(order.begin(), order.begin() + std::ptrdiff_t(K));  // raster order: deterministic pool
+        // exact SSD under each of the K best coarse candidates (serial: a parallel region per
+        // patch costs more than these ~0.3 M multiply-adds on a shared machine)
+        const std::size_t ff = f * f;
+        refined.assign(K * ff, {std::numeric_limits<double>::infinity(), 0});
+        for (std::size_t k = 0; k < K; ++k) {
+          const std::size_t U = order[k] % Ncu, V = order[k] / Ncu;
+          for (std::size_t dv = 0; dv < f; ++dv)
+            for (std::size_t du = 0; du < f; ++du) {
+              const std::size_t u = U * f + du, v = V * f + dv;
+              if (u >= Nu || v >= Nv) continue;
+              // rows of the mask: y < O the whole patch width (if top), else the left O columns
+              double e = 0;
+              for (std::size_t c = 0; c < C; ++c)
+                for (std::size_t y = 0; y < P; ++y) {
+                  const std::size_t w = (top && y < O) ? P : (left ? O : 0);
+                  const float* __restrict a = full.planes.data() + (c * H + v + y) * W + u;
+                  const float* __restrict b = tmpl.data() + (c * P + y) * P;
+                  float r = 0;
+                  for (std::size_t x = 0; x < w; ++x) {
+                    const float d = a[x] - b[x];
+                    r += d * d;
+                  }
+                  e += double(r);
+                }
+              refined[k * ff + dv * f + du] = {e, v * Nu + u};
+            }
+        }
+      }
+      double best = std::numeric_limits<double>::infinity();
+      for (const auto& r : refined) best = std::min(best, r.first);
+      const double thr = best * (1.0 + opt.tolerance) + 1e-9 * (B + 1e-30);
+      pool.clear();
+      for (const auto& r : refined)
+        if (r.first <= thr) pool.push_back(r.second);
+      const std::size_t pick = pool[std::size_t(rng.uniformInt(pool.size()))];
+      su = pick % Nu;
+      sv = pick / Nu;
     }
+    // boundary cuts
+    vcut.assign(P, 0);
+    hcut.assign(P, 0);
+    if (opt.boundaryCut) {
+      auto pixErr = [&](std::size_t x, std::size_t y) {
+        double e = 0;
+        for (std::size_t c = 0; c < C; ++c) {
+          const double d = double(canvas(ox + x, oy + y, c)) - double(in(su + x, sv + y, c));
+          e += d * d;
+        }
+        return e;
+      };
+      e.assign(P * O, 0.0);
+      if (gx > 0) {
+        for (std::size_t y = 0; y < P; ++y)
+          for (std::size_t x = 0; x < O; ++x) e[y * O + x] = pixErr(x, y);
+        vcut = detail::quiltMinimumCut(e, P, O);
+      }
+      if (gy > 0) {  // transposed: one row per output column
+        for (std::size_t x = 0; x < P; ++x)
+          for (std::size_t y = 0; y < O; ++y) e[x * O + y] = pixErr(x, y);
+        hcut = detail::quiltMinimumCut(e, P, O);
+      }
+    }
+    for (std::size_t y = 0; y < P; ++y)
+      for (std::size_t x = 0; x < P; ++x) {
+        if (gx > 0 && x < vcut[y]) continue;  // left of the vertical cut: keep what is there
+        if (gy > 0 && y < hcut[x]) continue;  // above the horizontal cut
+        for (std::size_t c = 0; c < C; ++c) canvas(ox + x, oy + y, c) = in(su + x, sv + y, c);
+      }
+  };
+  // Wavefront: patch (gx, gy) overlaps its left neighbours and the row above up to m patches to
+  // either side (m S < P), so every patch of wave gx + (m + 1) gy depends on earlier waves only,
+  // and the patches of one wave, m + 1 columns apart, neither overlap nor read each other.
+  const std::size_t m = (P + S - 1) / S - 1, waves = (nx - 1) + (m + 1) * (ny - 1) + 1;
+  std::vector<std::pair<std::size_t, std::size_t>> wave;
+  for (std::size_t t = 0; t < waves; ++t) {
+    if (t % nx == 0) reportProgress(opt.progress, "quilting", t, waves);
+    wave.clear();
+    for (std::size_t gy = 0; gy < ny; ++gy)
+      if (t >= (m + 1) * gy && t - (m + 1) * gy < nx) wave.emplace_back(t - (m + 1) * gy, gy);
+    parallel_for<std::size_t>(0, wave.size(), [&](std::size_t i) {
+      thread_local Scratch sc;
+      place(wave[i].first, wave[i].second, sc);
+    }, std::size_t(1));
   }
-  reportProgress(opt.progress, "quilting", ny, ny);
+  reportProgress(opt.progress, "quilting", waves, waves);
   Image<T> out(outWidth, outHeight, C);
   for (std::size_t y = 0; y < outHeight; ++y)
     std::copy(canvas.row(y), canvas.row(y) + outWidth * C, out.row(y));
