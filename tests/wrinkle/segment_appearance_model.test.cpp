@@ -5,10 +5,15 @@
 #include <catch2/catch.hpp>
 
 #include <morphage/core/random.hpp>
+#include <morphage/io/npy.hpp>
+#include <morphage/wrinkle/io/segment_appearance_io.hpp>
 #include <morphage/wrinkle/segment_appearance_model.hpp>
 
 #include <cmath>
+#include <string>
 #include <vector>
+
+#include "support/test_support.hpp"
 
 namespace {
 
@@ -153,4 +158,37 @@ TEST_CASE("SegmentAppearanceModel: bad training input is refused", "[wrinkle][ap
   ex[0].curves = far;
   ex[1].curves = far;
   CHECK_THROWS_WITH(morphage::SegmentAppearanceModel::train(ex, o), Catch::Contains("usable segments"));
+}
+
+TEST_CASE("SegmentAppearanceModel: saved and loaded, it synthesises the same maps", "[wrinkle][appearance_model]") {
+  morphage::Random rng(5);
+  std::vector<SamTestFace> faces;
+  for (int i = 0; i < 8; ++i) faces.push_back(samTestFace(30 + 6.0 * i, rng));
+  std::vector<morphage::WrinkleAppearanceExample> ex;
+  for (const auto& f : faces)
+    ex.push_back({morphage::ImageView<const float>(f.displacement.view()), morphage::ImageView<const float>(f.shading.view()), f.age,
+                  f.curves});
+  morphage::SegmentAppearanceOptions o;
+  o.segmentLength = 32;
+  o.segmentWidth = 16;
+  o.overlap = 8;
+  o.components = 6;
+  o.mapLevels = 2;
+  const auto model = morphage::SegmentAppearanceModel::train(ex, o);
+  const std::string dir = morphage_test::tmpPath("segment_appearance_model");
+
+  morphage::saveSegmentAppearanceModel(dir, model);
+  const auto loaded = morphage::loadSegmentAppearanceModel(dir);
+  CHECK(loaded.segmenter().segmentLength() == 32);
+  CHECK(loaded.shape().slope == model.shape().slope);
+  const auto a = model.synthesize(faces[2].curves, 60, 0.3, 4), b = loaded.synthesize(faces[2].curves, 60, 0.3, 4);
+  double maxDiff = 0;
+  for (std::size_t i = 0; i < a.displacement.size(); ++i)
+    maxDiff = std::max(maxDiff, double(std::abs(a.displacement.data()[i] - b.displacement.data()[i])));
+  for (std::size_t i = 0; i < a.shading.size(); ++i) maxDiff = std::max(maxDiff, double(std::abs(a.shading.data()[i] - b.shading.data()[i])));
+  CHECK(maxDiff < 1e-6);
+  // a damaged file is named
+  morphage::writeNpy(dir + "/shape_beta.npy", std::vector<double>{1.0, 2.0}.data(), {2});
+  CHECK_THROWS_WITH(morphage::loadSegmentAppearanceModel(dir), Catch::Contains("shape_beta.npy"));
+  CHECK_THROWS_AS(morphage::loadSegmentAppearanceModel(dir + "/missing"), morphage::IOError);
 }

@@ -152,10 +152,32 @@ public:
   const Real& domainMin() const noexcept { return lo_; }
   const Real& domainMax() const noexcept { return hi_; }
   const Index& spans() const noexcept { return spans_; }
+  const Index& initialSpans() const noexcept { return spans0_; }  ///< spans of level 0
   int channels() const noexcept { return C_; }
   int levels() const noexcept { return levels_; }
   /// Control points of the summed lattice, (spans + 3) per dimension, C order, channel fastest.
   const std::vector<Scalar>& lattice() const noexcept { return lattice_; }
+
+  /// A fitted approximation restored from its configuration and `lattice()` (as saved): the
+  /// domain, initial spans and levels it was configured with, its channel count, and the
+  /// control lattice of the final level (size (spans + 3)^Dim x channels). Evaluates exactly as
+  /// the fitted original.
+  static BSplineScatteredApprox fromLattice(const Real& lo, const Real& hi, const Index& initialSpans, int levels, int channels,
+                                            std::vector<Scalar> lattice) {
+    BSplineScatteredApprox b(lo, hi, initialSpans, levels);
+    if (channels < 1 || (Channels != Eigen::Dynamic && channels != Channels))
+      throw InvalidArgument("BSplineScatteredApprox::fromLattice: " + std::to_string(channels) + " channels for a " +
+                            (Channels == Eigen::Dynamic ? std::string("dynamic") : std::to_string(Channels)) + "-channel approximation");
+    const std::size_t want = nodes(b.spans_) * std::size_t(channels);
+    if (lattice.size() != want)
+      throw InvalidArgument("BSplineScatteredApprox::fromLattice: lattice of " + std::to_string(lattice.size()) +
+                            " values, expected " + std::to_string(want));
+    for (const Scalar v : lattice)
+      if (!std::isfinite(double(v))) throw InvalidArgument("BSplineScatteredApprox::fromLattice: non-finite lattice value");
+    b.C_ = channels;
+    b.lattice_ = std::move(lattice);
+    return b;
+  }
 
   /// f(x). Outside the domain the edge spans' polynomials continue smoothly.
   Value evaluate(const Point& x) const {

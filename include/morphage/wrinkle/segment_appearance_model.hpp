@@ -77,12 +77,40 @@ public:
     std::vector<double> ages, intensities;  ///< per training segment (for plots and checks)
   };
 
+  /// Both parts, for building a model from saved files (wrinkle/io/segment_appearance_io.hpp).
+  struct Parts {
+    Part shape, shading;
+  };
+  /// A model from its parts (as saved): checks that the PCA dimensions, flat-skin coefficients
+  /// and maps agree with the segment size and each other.
+  static SegmentAppearanceModel fromParts(const WrinkleSegmenter& segmenter, std::size_t textureWidth, std::size_t textureHeight,
+                                          Parts parts) {
+    if (textureWidth == 0 || textureHeight == 0) throw InvalidArgument("SegmentAppearanceModel::fromParts: empty texture size");
+    for (const Part* p : {&parts.shape, &parts.shading}) {
+      const Eigen::Index D = Eigen::Index(segmenter.segmentLength() * segmenter.segmentWidth() * p->channels);
+      if (p->channels == 0 || p->pca.dimension() != D || p->beta.size() != p->pca.numComponents() ||
+          p->map.channels() != int(p->pca.numComponents()) || p->map.lattice().empty())
+        throw InvalidArgument("SegmentAppearanceModel::fromParts: a part's PCA (dimension " + std::to_string(p->pca.dimension()) +
+                              ", " + std::to_string(p->pca.numComponents()) + " components), flat-skin coefficients (" +
+                              std::to_string(p->beta.size()) + ") or map (" + std::to_string(p->map.channels()) +
+                              " channels) do not match a " + std::to_string(segmenter.segmentLength()) + " x " +
+                              std::to_string(segmenter.segmentWidth()) + " x " + std::to_string(p->channels) + " segment");
+    }
+    SegmentAppearanceModel m;
+    m.seg_ = segmenter;
+    m.texW_ = textureWidth;
+    m.texH_ = textureHeight;
+    m.shape_ = std::move(parts.shape);
+    m.shading_ = std::move(parts.shading);
+    return m;
+  }
+
   const Part& shape() const noexcept { return shape_; }
   const Part& shading() const noexcept { return shading_; }
   const WrinkleSegmenter& segmenter() const noexcept { return seg_; }
   std::size_t textureWidth() const noexcept { return texW_; }
   std::size_t textureHeight() const noexcept { return texH_; }
-  std::size_t trainingSegments() const noexcept { return shape_.ages.size(); }
+  std::size_t trainingSegments() const noexcept { return shape_.ages.size(); }  ///< 0 for a loaded model
 
   /// Trains both models from example faces (see the file comment). Throws InvalidArgument for
   /// maps of different sizes or channel counts, curves leaving every map, no usable segment or
