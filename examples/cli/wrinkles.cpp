@@ -20,6 +20,7 @@
 #include "command.hpp"
 #include "common.hpp"
 #include "progress_bar.hpp"
+#include "wrinkle_appearance_cli.hpp"
 
 namespace morphage_cli {
 
@@ -202,6 +203,8 @@ void setup(CLI::App& app) {
   s->add_option("--separation", sa->separation, "occupied radius = separation * M_d / 2")->capture_default_str();
   s->add_flag("--quiet", sa->quiet, "no summary line");
   s->callback([sa] { sample(*sa); });
+
+  wrinkle_appearance::setup(w);
 
   auto* g = w->add_subcommand("synth-curves", "SYNTHETIC labeled curves from the library's documented generator (synth/synthetic_curves.hpp)");
   auto faces = std::make_shared<int>(100);

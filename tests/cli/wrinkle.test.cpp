@@ -2,9 +2,16 @@
 // checked against independent numpy references.
 #include <morphage/core/random.hpp>
 #include <morphage/io/npy.hpp>
+#include <morphage/image/image.hpp>
+#include <morphage/io/image_io.hpp>
+#include <morphage/io/json.hpp>
+#include <morphage/render/texture_sampler.hpp>
 #include <morphage/synth/synthetic_curves.hpp>
+#include <morphage/wrinkle/io/labeled_curves_json.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -139,4 +146,97 @@ TEST_CASE("wrinkles train writes the model directory; sample is repeatable", "[w
               "_bad 2>/dev/null") == 1 * 256);
   REQUIRE(run(cli() + " wrinkles train --curves " + cj + " --size 64x128x12 --sigma-s 3 --sigma-phi 1 --out " + dir +
               "_bad 2>/dev/null") == 1 * 256);
+}
+
+namespace {
+// A small SYNTHETIC population folder for `wrinkles appearance`: per face two horizontal grooves
+// whose depth and darkening grow linearly with age, <id>_displacement.npy and <id>_texture.png.
+void writeAppearancePopulation(const std::string& dir, const std::string& curvesPath, int faces) {
+  std::filesystem::create_directories(dir);
+  const int S = 128;
+  LabeledCurveSet set;
+  set.width = set.height = S;
+  Random rng(21);
+  for (int i = 0; i < faces; ++i) {
+    LabeledFace f;
+    f.id = "p" + std::to_string(i);
+    f.age = 25 + 55.0 * (i + 0.5) / faces;
+    Image<float> disp(S, S, 3, 0.f);
+    Image<std::uint8_t> tex(S, S, 3);
+    std::vector<double> rows = {40 + rng.normal(), 88 + rng.normal()};
+    const double depth = 0.01 * (f.age - 20);
+    for (double r : rows) {
+      LabeledWrinkle w;
+      w.region = "HF";
+      w.controlPoints = {{20, r}, {50, r}, {80, r}, {108, r}};
+      f.wrinkles.push_back(w);
+    }
+    for (int y = 0; y < S; ++y)
+      for (int x = 0; x < S; ++x) {
+        double dsum = 0, dark = 1;
+        for (double r : rows) {
+          const double dy = (y + 0.5) - r, taper = std::clamp(std::min(x + 0.5 - 20, 108 - x - 0.5) / 12.0, 0.0, 1.0);
+          dsum += depth * taper * std::exp(-dy * dy / (2 * 1.8 * 1.8));
+          dark *= 1 - 0.8 * depth * taper * std::exp(-dy * dy / (2 * 1.5 * 1.5));
+        }
+        for (int c = 0; c < 3; ++c) {
+          disp(x, y, c) = float(-dsum);
+          const double lin = (0.45 + 0.05 * c) * dark * (1 + 0.02 * std::sin(0.9 * x + 1.3 * y));
+          tex(x, y, c) = std::uint8_t(std::lround(255 * linearToSrgb(float(lin))));
+        }
+      }
+    writeNpy(dir + "/" + f.id + "_displacement.npy", disp.data(), {std::size_t(S), std::size_t(S), 3});
+    writePNG(dir + "/" + f.id + "_texture.png", ImageView<const std::uint8_t>(tex.view()));
+    set.faces.push_back(f);
+  }
+  JsonValue extra = JsonValue::object();
+  extra.set("synthetic", true);
+  writeLabeledCurves(curvesPath, set, extra);
+}
+}  // namespace
+
+TEST_CASE("wrinkles appearance trains the segment models; render draws deeper, darker wrinkles at 70 than at 40",
+          "[wrinkle][cli]") {
+  const std::string pop = tmpPath("wa_population"), cj = pop + "/curves.json", model = tmpPath("wa_model");
+  writeAppearancePopulation(pop, cj, 24);
+  const std::string err = tmpPath("wa_err.txt");
+  REQUIRE(run(cli() + " wrinkles appearance --curves " + cj + " --data-dir " + pop +
+              " --segment 32 --segment-width 16 --overlap 8 --components 8 --band-width 12 --map-levels 2 --out-dir " + model +
+              " 2>" + err) == 0);
+  for (const char* f : {"appearance.json", "shape_mean.npy", "shape_basis.npy", "shape_map.npy", "shading_beta.npy"})
+    REQUIRE(morphage_test::fileExists(model + "/" + f));
+  const JsonValue meta = readJsonFile(model + "/appearance.json");
+  CHECK(meta.at("synthetic").asBool());
+  const double slope = meta.at("shape").at("intensity").getDouble("slope", 0);
+  CHECK(slope > 0);
+  // render the first face's curves at 40 and at 70
+  const std::string o40 = tmpPath("wa_r40"), o70 = tmpPath("wa_r70");
+  REQUIRE(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --age 40 --size 128 --seed 3 --out-dir " + o40 +
+              " 2>/dev/null") == 0);
+  REQUIRE(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --age 70 --size 128 --seed 3 --out-dir " + o70 +
+              " 2>/dev/null") == 0);
+  for (const char* f : {"shading.npy", "shading.png", "displacement.npy", "picture.png"}) REQUIRE(morphage_test::fileExists(o70 + "/" + f));
+  const auto d40 = readNpy(o40 + "/displacement.npy").toVector<float>(), d70 = readNpy(o70 + "/displacement.npy").toVector<float>();
+  const auto s40 = readNpy(o40 + "/shading.npy").toVector<float>(), s70 = readNpy(o70 + "/shading.npy").toVector<float>();
+  REQUIRE(readNpy(o70 + "/shading.npy").shape == std::vector<std::size_t>{128, 128, 3});
+  const float min40 = *std::min_element(d40.begin(), d40.end()), min70 = *std::min_element(d70.begin(), d70.end());
+  const float dark40 = *std::min_element(s40.begin(), s40.end()), dark70 = *std::min_element(s70.begin(), s70.end());
+  INFO("deepest " << min40 << " / " << min70 << ", darkest ratio " << dark40 << " / " << dark70);
+  CHECK(min70 < 1.8f * min40);  // depth c (a - 20): 0.2 at 40, 0.5 at 70
+  CHECK(min40 < -0.1f);
+  CHECK(1 - dark70 > 1.5f * (1 - dark40));
+  // bad input: a missing texture is named and nothing is written
+  std::filesystem::remove(pop + "/p3_texture.png");
+  const std::string model2 = tmpPath("wa_model_bad");
+  CHECK(run(cli() + " wrinkles appearance --curves " + cj + " --data-dir " + pop + " --out-dir " + model2 + " 2>" + err) == 256);
+  CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("p3_texture.png"));
+  CHECK(!morphage_test::fileExists(model2));
+  // render: --size other than the curves' texture, an unknown face
+  CHECK(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --age 40 --size 256 --seed 3 --out-dir " +
+            tmpPath("wa_bad1") + " 2>" + err) == 256);
+  CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--size"));
+  CHECK(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --face nobody --age 40 --size 128 --seed 3 --out-dir " +
+            tmpPath("wa_bad2") + " 2>" + err) == 256);
+  CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("nobody"));
+  CHECK(!morphage_test::fileExists(tmpPath("wa_bad2")));
 }

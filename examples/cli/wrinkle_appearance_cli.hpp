@@ -1,0 +1,227 @@
+// `morphage wrinkles appearance|render`: train the learned segment appearance (thesis 5.5.4-5.5.5)
+// from a population folder, and draw curves with it into shading and displacement maps. The
+// model directory is wrinkle/io/segment_appearance_io.hpp's; the population folder holds, per
+// face of the curves JSON, `<id>_displacement.npy` (S x S x C float) and `<id>_texture.png` (the
+// face's `id`, or its zero-based index where it has none), S x S = the curves' texture_size.
+#pragma once
+
+#include <morphage/core/atomic_file.hpp>
+#include <morphage/image/detail_transfer.hpp>
+#include <morphage/io/image_io.hpp>
+#include <morphage/io/json.hpp>
+#include <morphage/io/npy.hpp>
+#include <morphage/io/png_encoder.hpp>
+#include <morphage/render/texture_sampler.hpp>
+#include <morphage/wrinkle/io/labeled_curves_json.hpp>
+#include <morphage/wrinkle/io/segment_appearance_io.hpp>
+#include <morphage/wrinkle/segment_appearance_model.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common.hpp"
+#include "float_image_file.hpp"
+#include "progress_bar.hpp"
+
+namespace morphage_cli {
+namespace wrinkle_appearance {
+
+struct AppearanceArgs {
+  std::string curves, dataDir, outDir;
+  int segment = 64, segmentWidth = 64, overlap = 16, components = 20, mapLevels = 3;
+  double bandWidth = 0, shadingSigma = 0;
+  std::uint64_t seed = 0;
+};
+
+inline std::string faceId(const morphage::LabeledFace& f, std::size_t i) { return f.id.empty() ? std::to_string(i) : f.id; }
+
+/// Band width in texture pixels: given, or 1/32 of the texture width.
+inline double bandWidthFor(double given, int textureWidth) { return given > 0 ? given : std::max(4.0, textureWidth / 32.0); }
+
+inline void appearance(const AppearanceArgs& a) {
+  const morphage::LabeledCurveSet set = morphage::readLabeledCurves(a.curves);
+  if (set.numWrinkles() == 0) throw morphage::InvalidArgument(a.curves + ": no wrinkle curves to train on");
+  if (!std::filesystem::is_directory(a.dataDir)) throw morphage::IOError(a.dataDir, "not a directory (--data-dir)");
+  if (a.segment < 2 || a.segment > 4096 || a.segmentWidth < 1 || a.segmentWidth > 4096 || a.overlap < 0 || a.overlap >= a.segment)
+    throw morphage::InvalidArgument("--segment must be 2..4096, --segment-width 1..4096 and --overlap 0..segment-1");
+  if (a.components < 1 || a.components > 1000) throw morphage::InvalidArgument("--components must be in 1..1000");
+  if (a.mapLevels < 1 || a.mapLevels > 10) throw morphage::InvalidArgument("--map-levels must be in 1..10");
+  if (a.bandWidth < 0 || a.shadingSigma < 0) throw morphage::InvalidArgument("--band-width and --shading-sigma must be >= 0");
+  if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
+    throw morphage::IOError(a.outDir, "exists and is not a directory");
+  const double band = bandWidthFor(a.bandWidth, set.width), sigma = a.shadingSigma > 0 ? a.shadingSigma : band;
+  // Every input is checked (present, readable, the right size) before any training.
+  const std::size_t S0 = std::size_t(set.width), S1 = std::size_t(set.height);
+  for (std::size_t i = 0; i < set.faces.size(); ++i) {
+    const std::string id = faceId(set.faces[i], i), d = a.dataDir + "/" + id + "_displacement.npy",
+                      t = a.dataDir + "/" + id + "_texture.png";
+    const morphage::NpyHeader h = morphage::readNpyHeader(d);
+    if (h.shape.size() != 3 || h.shape[0] != S1 || h.shape[1] != S0)
+    {
+      std::string shape;
+      for (auto v : h.shape) shape += (shape.empty() ? "" : " x ") + std::to_string(v);
+      throw morphage::InvalidArgument(d + ": expected " + std::to_string(S1) + " x " + std::to_string(S0) +
+                                      " x C (the curves' texture_size), got shape " + shape);
+    }
+    const morphage::ImageInfo info = morphage::readImageInfo(t);
+    if (std::size_t(info.width) != S0 || std::size_t(info.height) != S1)
+      throw morphage::InvalidArgument(t + ": " + std::to_string(info.width) + " x " + std::to_string(info.height) + ", expected " +
+                                      std::to_string(S0) + " x " + std::to_string(S1));
+  }
+  requireMemory(double(set.faces.size()) * double(S0) * double(S1) * 4.0 * 8.0, "wrinkles appearance");
+  ProgressBar bar("wrinkles appearance");
+  std::vector<morphage::Image<float>> disp(set.faces.size()), shade(set.faces.size());
+  std::vector<morphage::WrinkleAppearanceExample> ex;
+  for (std::size_t i = 0; i < set.faces.size(); ++i) {
+    const std::string id = faceId(set.faces[i], i);
+    disp[i] = readFloatImageFile(a.dataDir + "/" + id + "_displacement.npy").image;
+    const std::string t = a.dataDir + "/" + id + "_texture.png";
+    morphage::Image<float> tex = readFloatImageFile(t).image;
+    for (float& v : tex.pixels()) v = morphage::srgbToLinear(v);  // the ratio of radiances, not of sRGB codes
+    for (std::size_t k = 0; k < disp[i].size(); ++k)
+      if (!std::isfinite(disp[i].data()[k]))
+        throw morphage::InvalidArgument(a.dataDir + "/" + id + "_displacement.npy: non-finite value at element " + std::to_string(k));
+    shade[i] = morphage::shadingRatio(tex, sigma);
+    morphage::WrinkleAppearanceExample e;
+    e.displacement = morphage::ImageView<const float>(disp[i].view());
+    e.shading = morphage::ImageView<const float>(shade[i].view());
+    e.age = set.faces[i].age;
+    for (const auto& w : set.faces[i].wrinkles) e.curves.push_back(w.curve(band));
+    ex.push_back(std::move(e));
+  }
+  morphage::SegmentAppearanceOptions o;
+  o.segmentLength = std::size_t(a.segment);
+  o.segmentWidth = std::size_t(a.segmentWidth);
+  o.overlap = std::size_t(a.overlap);
+  o.components = a.components;
+  o.mapLevels = a.mapLevels;
+  o.seed = a.seed;
+  o.progress = bar.callback();
+  const auto model = morphage::SegmentAppearanceModel::train(ex, o);
+  bar.finish();
+  morphage::JsonValue extra = morphage::JsonValue::object();
+  extra.set("band_width", band);
+  extra.set("shading_sigma", sigma);
+  extra.set("faces", double(set.faces.size()));
+  extra.set("curves", double(set.numWrinkles()));
+  // synthetic data stays labelled synthetic (the curves file of `wrinkles synth-curves` says so)
+  const morphage::JsonValue raw = morphage::readJsonFile(a.curves);
+  const morphage::JsonValue* syn = raw.find("synthetic");
+  extra.set("synthetic", syn && syn->isBool() && syn->asBool());
+  extra.set("trained_on", a.curves);
+  morphage::saveSegmentAppearanceModel(a.outDir, model, extra);
+  std::fprintf(stderr,
+               "wrinkles appearance: %zu faces, %zu curves, %zu segments -> %s\n"
+               "  shape: %ld components, intensity %.4f + %.5f age; shading: %ld components, intensity %.4f + %.5f age\n",
+               set.faces.size(), set.numWrinkles(), model.trainingSegments(), a.outDir.c_str(), long(model.shape().pca.numComponents()),
+               model.shape().intercept, model.shape().slope, long(model.shading().pca.numComponents()), model.shading().intercept,
+               model.shading().slope);
+}
+
+struct RenderArgs {
+  std::string model, curves, outDir, face;
+  double age = 0, sigma = 0.01;
+  int size = 0;
+  std::uint64_t seed = 0;
+};
+
+inline void render(const RenderArgs& a) {
+  if (!std::isfinite(a.age) || a.age < 0 || a.age > 150) throw morphage::InvalidArgument("--age must be in 0..150");
+  if (!(a.sigma >= 0) || a.sigma > 10) throw morphage::InvalidArgument("--sigma must be in 0..10 (standard deviations)");
+  const morphage::LabeledCurveSet set = morphage::readLabeledCurves(a.curves);
+  if (set.faces.empty()) throw morphage::InvalidArgument(a.curves + ": no faces");
+  std::size_t fi = 0;
+  if (!a.face.empty()) {
+    fi = set.faces.size();
+    for (std::size_t i = 0; i < set.faces.size(); ++i)
+      if (faceId(set.faces[i], i) == a.face) fi = i;
+    if (fi == set.faces.size()) throw morphage::InvalidArgument(a.curves + ": no face with id '" + a.face + "'");
+  }
+  if (set.faces[fi].wrinkles.empty()) throw morphage::InvalidArgument(a.curves + ": face " + faceId(set.faces[fi], fi) + " has no curves");
+  if (a.size != set.width || a.size != set.height)
+    throw morphage::InvalidArgument("--size " + std::to_string(a.size) + " must equal the curves' texture_size " +
+                                    std::to_string(set.width) + "x" + std::to_string(set.height));
+  const morphage::SegmentAppearanceModel model = morphage::loadSegmentAppearanceModel(a.model);
+  if (model.textureWidth() != std::size_t(a.size) || model.textureHeight() != std::size_t(a.size))
+    throw morphage::InvalidArgument(a.model + ": the model was trained on " + std::to_string(model.textureWidth()) + "x" +
+                                    std::to_string(model.textureHeight()) + " textures, --size is " + std::to_string(a.size));
+  const morphage::JsonValue meta = morphage::readJsonFile(a.model + "/appearance.json");
+  const double band = meta.getDouble("band_width", bandWidthFor(0, set.width));
+  std::vector<morphage::BezierBand<double>> curves;
+  for (const auto& w : set.faces[fi].wrinkles) curves.push_back(w.curve(band));
+  for (std::size_t k = 0; k < curves.size(); ++k)
+    for (const auto& p : curves[k].controlPoints())
+      if (p.x() < -band || p.y() < -band || p.x() > a.size + band || p.y() > a.size + band)
+        throw morphage::InvalidArgument(a.curves + ": curve " + std::to_string(k) + " leaves the " + std::to_string(a.size) + "x" +
+                                        std::to_string(a.size) + " texture");
+  if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
+    throw morphage::IOError(a.outDir, "exists and is not a directory");
+  const auto maps = model.synthesize(curves, a.age, a.sigma, a.seed);
+  const std::size_t S = std::size_t(a.size);
+  // picture: a grey skin under a light from the upper left, relief from the green displacement
+  morphage::Image<std::uint8_t> pic(S, S, 3), shadePng(S, S, 3);
+  float scale = 1e-12f;
+  for (float v : maps.displacement.pixels()) scale = std::max(scale, std::abs(v));
+  for (std::size_t y = 0; y < S; ++y)
+    for (std::size_t x = 0; x < S; ++x) {
+      const std::size_t xl = x ? x - 1 : x, xr = x + 1 < S ? x + 1 : x, yu = y ? y - 1 : y, yd = y + 1 < S ? y + 1 : y;
+      const std::size_t g = maps.displacement.channels() > 1 ? 1 : 0;
+      const double dx = (maps.displacement(xr, y, g) - maps.displacement(xl, y, g)) / scale * 2.0;
+      const double dy = (maps.displacement(x, yd, g) - maps.displacement(x, yu, g)) / scale * 2.0;
+      const double lam = std::clamp((-0.5 * dx - 0.5 * dy + 1.0) / std::sqrt(dx * dx + dy * dy + 1.0) / 1.2247, 0.0, 1.0);
+      for (std::size_t c = 0; c < 3; ++c) {
+        const float r = maps.shading(x, y, std::min(c, maps.shading.channels() - 1));
+        shadePng(x, y, c) = std::uint8_t(std::lround(255.0 * std::clamp(double(r), 0.0, 1.0)));
+        const double lin = 0.55 * std::clamp(double(r), 0.0, 1.5) * (0.35 + 0.65 * lam);
+        pic(x, y, c) = std::uint8_t(std::lround(255.0 * morphage::linearToSrgb(float(std::clamp(lin, 0.0, 1.0)))));
+      }
+    }
+  morphage::AtomicFileSet files;
+  files.addBytes(a.outDir + "/shading.npy", morphage::encodeNpy(maps.shading.data(), {S, S, maps.shading.channels()}));
+  files.addBytes(a.outDir + "/displacement.npy", morphage::encodeNpy(maps.displacement.data(), {S, S, maps.displacement.channels()}));
+  files.addBytes(a.outDir + "/shading.png", morphage::encodePNG(morphage::ImageView<const std::uint8_t>(shadePng.view())));
+  files.addBytes(a.outDir + "/picture.png", morphage::encodePNG(morphage::ImageView<const std::uint8_t>(pic.view())));
+  std::filesystem::create_directories(a.outDir);
+  files.commit();
+  float dmin = 0, smin = 1;
+  for (float v : maps.displacement.pixels()) dmin = std::min(dmin, v);
+  for (float v : maps.shading.pixels()) smin = std::min(smin, v);
+  std::fprintf(stderr, "wrinkles render: %zu curves at age %.1f -> %s (deepest %.4g, darkest ratio %.3f)\n", curves.size(), a.age,
+               a.outDir.c_str(), double(dmin), double(smin));
+}
+
+inline void setup(CLI::App* w) {
+  auto* ap = w->add_subcommand("appearance", "Learned shape and shading PCA of wrinkle segments with coefficient maps (thesis 5.5.4-5.5.5)");
+  auto a = std::make_shared<AppearanceArgs>();
+  ap->add_option("--curves", a->curves, "labeled curves JSON of the population (ages, curves)")->required();
+  ap->add_option("--data-dir", a->dataDir, "folder with <id>_displacement.npy and <id>_texture.png per face")->required();
+  ap->add_option("--segment", a->segment, "segment length in band pixels")->capture_default_str();
+  ap->add_option("--segment-width", a->segmentWidth, "segment width (rows across the band)")->capture_default_str();
+  ap->add_option("--overlap", a->overlap, "overlap of neighbouring segments in band pixels")->capture_default_str();
+  ap->add_option("--components", a->components, "PCA components per model")->capture_default_str();
+  ap->add_option("--band-width", a->bandWidth, "wrinkle band width in texture pixels (default: texture width / 32)");
+  ap->add_option("--shading-sigma", a->shadingSigma, "Gaussian of the shading ratio I / blur(I), texture pixels (default: band width)");
+  ap->add_option("--map-levels", a->mapLevels, "B-spline levels of the coefficient maps")->capture_default_str();
+  ap->add_option("--seed", a->seed, "seed of the randomized PCA (large populations)")->capture_default_str();
+  ap->add_option("--out-dir", a->outDir, "model directory")->required();
+  ap->callback([a] { appearance(*a); });
+
+  auto* r = w->add_subcommand("render", "Draw wrinkle curves at an age into shading and displacement maps with a learned appearance model");
+  auto ra = std::make_shared<RenderArgs>();
+  r->add_option("--model", ra->model, "model directory from `wrinkles appearance`")->required();
+  r->add_option("--curves", ra->curves, "curves JSON (its first face, or --face)")->required();
+  r->add_option("--face", ra->face, "id (or index) of the face whose curves are drawn");
+  r->add_option("--age", ra->age, "age in years")->required();
+  r->add_option("--sigma", ra->sigma, "randomness of the segment coefficients, in standard deviations (eq. 5.15)")->capture_default_str();
+  r->add_option("--size", ra->size, "texture size S (the curves' and the model's)")->required();
+  r->add_option("--seed", ra->seed, "random seed")->required();
+  r->add_option("--out-dir", ra->outDir, "output folder: shading.npy, shading.png, displacement.npy, picture.png")->required();
+  r->callback([ra] { render(*ra); });
+}
+
+}  // namespace wrinkle_appearance
+}  // namespace morphage_cli
