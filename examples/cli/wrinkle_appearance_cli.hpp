@@ -12,6 +12,7 @@
 #include <morphage/io/npy.hpp>
 #include <morphage/io/png_encoder.hpp>
 #include <morphage/render/texture_sampler.hpp>
+#include <morphage/synth/synthetic_wrinkle_population.hpp>
 #include <morphage/wrinkle/io/labeled_curves_json.hpp>
 #include <morphage/wrinkle/io/segment_appearance_io.hpp>
 #include <morphage/wrinkle/segment_appearance_model.hpp>
@@ -194,6 +195,57 @@ inline void render(const RenderArgs& a) {
                a.outDir.c_str(), double(dmin), double(smin));
 }
 
+struct SynthDataArgs {
+  int faces = 0, size = 512;
+  std::uint64_t seed = 0;
+  double minAge = 20, maxAge = 85;
+  std::string outDir, skin;
+};
+
+inline void synthData(const SynthDataArgs& a) {
+  if (a.faces < 1 || a.faces > 100000) throw morphage::InvalidArgument("--faces must be in 1..100000, got " + std::to_string(a.faces));
+  if (a.size < 16 || a.size > 8192) throw morphage::InvalidArgument("--size must be in 16..8192, got " + std::to_string(a.size));
+  if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
+    throw morphage::IOError(a.outDir, "exists and is not a directory");
+  morphage::SyntheticWrinklePopulation::Options o;
+  o.size = a.size;
+  o.minAge = a.minAge;
+  o.maxAge = a.maxAge;
+  const morphage::SyntheticWrinklePopulation gen(o);
+  morphage::Image<float> patch;
+  if (!a.skin.empty()) {
+    patch = readFloatImageFile(a.skin).image;
+    if (patch.channels() != 3) throw morphage::InvalidArgument(a.skin + ": the skin patch must be RGB");
+    for (float& v : patch.pixels()) v = morphage::srgbToLinear(v);
+  }
+  const morphage::LabeledCurveSet set = gen.curves(a.faces, a.seed);
+  ProgressBar bar("wrinkles synth-data");
+  const auto progress = bar.callback();
+  morphage::JsonValue extra = morphage::JsonValue::object();
+  extra.set("synthetic", true);
+  extra.set("generator", "morphage SyntheticWrinklePopulation (synth/synthetic_wrinkle_population.hpp): not measured data");
+  extra.set("seed", double(a.seed));
+  extra.set("valley", o.appearance.toJson());
+  extra.set("depth_model", "depth = valley.depth * strength * (age - valley.onset_age) / (valley.reference_age - valley.onset_age)");
+  extra.set("skin", a.skin.empty() ? std::string("procedural") : a.skin);
+  morphage::writeDirectoryAtomically(a.outDir, [&](const std::string& d) {
+    const std::size_t S = std::size_t(a.size);
+    for (std::size_t i = 0; i < set.faces.size(); ++i) {
+      if (progress) morphage::reportProgress(progress, "faces", i, set.faces.size());
+      const auto f = gen.face(set.faces[i], i, a.seed, patch);
+      morphage::writeNpy(d + "/" + set.faces[i].id + "_displacement.npy", f.displacement.data(), {S, S, 3});
+      morphage::Image<std::uint8_t> png(S, S, 3);
+      for (std::size_t k = 0; k < png.size(); ++k)
+        png.data()[k] = std::uint8_t(std::lround(255.0f * morphage::linearToSrgb(std::clamp(f.texture.data()[k], 0.f, 1.f))));
+      morphage::writePNG(d + "/" + set.faces[i].id + "_texture.png", morphage::ImageView<const std::uint8_t>(png.view()));
+    }
+    morphage::writeLabeledCurves(d + "/curves.json", set, extra);
+  });
+  bar.finish();
+  std::fprintf(stderr, "wrinkles synth-data: %zu SYNTHETIC faces, %zu curves, %dx%d -> %s\n", set.faces.size(), set.numWrinkles(),
+               a.size, a.size, a.outDir.c_str());
+}
+
 inline void setup(CLI::App* w) {
   auto* ap = w->add_subcommand("appearance", "Learned shape and shading PCA of wrinkle segments with coefficient maps (thesis 5.5.4-5.5.5)");
   auto a = std::make_shared<AppearanceArgs>();
@@ -221,6 +273,17 @@ inline void setup(CLI::App* w) {
   r->add_option("--seed", ra->seed, "random seed")->required();
   r->add_option("--out-dir", ra->outDir, "output folder: shading.npy, shading.png, displacement.npy, picture.png")->required();
   r->callback([ra] { render(*ra); });
+
+  auto* sd = w->add_subcommand("synth-data", "SYNTHETIC population for `wrinkles appearance`: curves.json, <id>_displacement.npy, <id>_texture.png");
+  auto da = std::make_shared<SynthDataArgs>();
+  sd->add_option("--faces", da->faces, "number of faces")->required();
+  sd->add_option("--size", da->size, "texture size S (S x S)")->capture_default_str();
+  sd->add_option("--seed", da->seed, "random seed")->required();
+  sd->add_option("--min-age", da->minAge, "youngest age")->capture_default_str();
+  sd->add_option("--max-age", da->maxAge, "oldest age")->capture_default_str();
+  sd->add_option("--skin", da->skin, "RGB skin patch (.png/.jpg, >= 64 x 64) quilted into every face's base (default: procedural)");
+  sd->add_option("--out-dir", da->outDir, "population folder (written as a unit)")->required();
+  sd->callback([da] { synthData(*da); });
 }
 
 }  // namespace wrinkle_appearance

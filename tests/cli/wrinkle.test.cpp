@@ -240,3 +240,31 @@ TEST_CASE("wrinkles appearance trains the segment models; render draws deeper, d
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("nobody"));
   CHECK(!morphage_test::fileExists(tmpPath("wa_bad2")));
 }
+
+TEST_CASE("wrinkles synth-data writes a population that wrinkles appearance learns from", "[wrinkle][cli]") {
+  const std::string pop = tmpPath("wsd_population"), model = tmpPath("wsd_model"), err = tmpPath("wsd_err.txt");
+  std::filesystem::remove_all(pop);
+  REQUIRE(run(cli() + " wrinkles synth-data --faces 30 --size 128 --seed 4 --out-dir " + pop + " 2>" + err) == 0);
+  const JsonValue curves = readJsonFile(pop + "/curves.json");
+  CHECK(curves.at("synthetic").asBool());
+  const LabeledCurveSet set = readLabeledCurves(pop + "/curves.json");
+  REQUIRE(set.faces.size() == 30);
+  for (const auto& f : set.faces) {
+    REQUIRE(readNpy(pop + "/" + f.id + "_displacement.npy").shape == std::vector<std::size_t>{128, 128, 3});
+    REQUIRE(readImageInfo(pop + "/" + f.id + "_texture.png").width == 128);
+  }
+  REQUIRE(run(cli() + " wrinkles appearance --curves " + pop + "/curves.json --data-dir " + pop +
+              " --segment 32 --segment-width 16 --overlap 8 --components 8 --map-levels 2 --out-dir " + model + " 2>" + err) == 0);
+  const JsonValue meta = readJsonFile(model + "/appearance.json");
+  CHECK(meta.at("synthetic").asBool());
+  CHECK(meta.at("shape").at("intensity").getDouble("slope", 0) > 0);
+  CHECK(meta.at("shading").at("intensity").getDouble("slope", 0) > 0);
+  // the same population again: the same bytes
+  const std::string pop2 = tmpPath("wsd_population2");
+  std::filesystem::remove_all(pop2);
+  REQUIRE(run(cli() + " wrinkles synth-data --faces 30 --size 128 --seed 4 --out-dir " + pop2 + " 2>/dev/null") == 0);
+  CHECK(readNpy(pop + "/face0007_displacement.npy").toVector<float>() == readNpy(pop2 + "/face0007_displacement.npy").toVector<float>());
+  CHECK(run(cli() + " wrinkles synth-data --faces 0 --size 128 --seed 4 --out-dir " + tmpPath("wsd_bad") + " 2>" + err) == 256);
+  CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--faces"));
+  CHECK(!morphage_test::fileExists(tmpPath("wsd_bad")));
+}

@@ -46,6 +46,11 @@ struct WrinkleAppearance {
   double darkening = 0.12;        ///< fraction of the albedo a full groove takes away
   double detailDepth = 0.004;     ///< fine-structure amplitude (model units) at intensity 1
   double detailYoung = 0.35;      ///< fraction of it present at intensity 0
+  /// Groove width growth per year after onsetAge (0: constant width); width * (1 + this (a - onset)).
+  double widthPerYear = 0;
+  /// Relative amplitude of a smooth depth variation along each curve (0: none): depth times
+  /// 1 + this * sin(4 pi t + 2.4 i) at arc-length fraction t of curve i.
+  double alongVariation = 0;
 
   double intensity(double age) const {
     return std::clamp((age - onsetAge) / (referenceAge - onsetAge), 0.0, maxIntensity);
@@ -63,6 +68,8 @@ struct WrinkleAppearance {
     if (!(darkening >= 0 && darkening < 1)) throw InvalidArgument("WrinkleAppearance: darkening must be in [0, 1)");
     if (!(detailDepth >= 0 && detailYoung >= 0 && detailYoung <= 1))
       throw InvalidArgument("WrinkleAppearance: detail_depth must be >= 0 and detail_young in [0, 1]");
+    if (!(widthPerYear >= 0 && widthPerYear < 1 && alongVariation >= 0 && alongVariation < 1))
+      throw InvalidArgument("WrinkleAppearance: width_per_year and along_variation must be in [0, 1)");
   }
 
   static WrinkleAppearance fromJson(const JsonValue& j) {
@@ -79,6 +86,8 @@ struct WrinkleAppearance {
     a.darkening = j.getDouble("darkening", a.darkening);
     a.detailDepth = j.getDouble("detail_depth", a.detailDepth);
     a.detailYoung = j.getDouble("detail_young", a.detailYoung);
+    a.widthPerYear = j.getDouble("width_per_year", a.widthPerYear);
+    a.alongVariation = j.getDouble("along_variation", a.alongVariation);
     a.validate();
     return a;
   }
@@ -96,6 +105,8 @@ struct WrinkleAppearance {
     j.set("darkening", darkening);
     j.set("detail_depth", detailDepth);
     j.set("detail_young", detailYoung);
+    if (widthPerYear > 0) j.set("width_per_year", widthPerYear);
+    if (alongVariation > 0) j.set("along_variation", alongVariation);
     return j;
   }
 
@@ -111,7 +122,7 @@ struct WrinkleAppearance {
     out.displacement = Image<float>(std::size_t(S), std::size_t(S), 3);
     out.groove = Image<float>(std::size_t(S), std::size_t(S), 1);
     const double f = intensity(age);
-    const double w = widthFraction * S;
+    const double w = widthFraction * S * (1 + widthPerYear * std::max(0.0, age - onsetAge));
     const double kMax = std::max({channelWidth[0], channelWidth[1], channelWidth[2]});
     const double reach = 3.0 * w * kMax + 1.0;
     // Each curve into its own window (parallel), then composited by min / max (order-free).
@@ -172,7 +183,8 @@ struct WrinkleAppearance {
       for (std::size_t idx = 0; idx < N; ++idx) {
         if (dist2[idx] >= reach * reach) continue;
         const double taper = smooth(frac[idx] / 0.25) * smooth((1 - frac[idx]) / 0.25);
-        const double a0 = amp * taper;
+        const double along = alongVariation > 0 ? 1 + alongVariation * std::sin(4 * kPi * frac[idx] + 2.4 * double(i)) : 1.0;
+        const double a0 = amp * taper * along;
         for (int ch = 0; ch < 3; ++ch) {
           const double sw = w * channelWidth[ch];
           W.d[ch][idx] = float(-depth * a0 * std::exp(-dist2[idx] / (2 * sw * sw)) / channelWidth[ch]);
