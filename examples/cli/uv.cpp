@@ -79,7 +79,7 @@ void runUV(const UVArgs& a) {
   opt.bijectiveFallback = a.method == "auto";
   morphage::LSCMResult res;
   try {
-    res = a.method == "mean-value" ? morphage::meanValueParameterization(mesh.vertices, mesh.faces, opt)
+    res = a.method == "mean-value" ? morphage::meanValueParameterization(mesh, opt)
                                    : morphage::lscmParameterization(mesh, opt);
   } catch (const morphage::InvalidArgument& e) {
     throw morphage::InvalidArgument(a.mesh + ": " + e.what());

@@ -69,6 +69,15 @@ SamTestFace samTestFace(double age, morphage::Random& rng) {
   return f;
 }
 
+// The training examples of a set of faces (views into their maps).
+std::vector<morphage::WrinkleAppearanceExample> samTestExamples(const std::vector<SamTestFace>& faces) {
+  std::vector<morphage::WrinkleAppearanceExample> ex;
+  for (const auto& f : faces)
+    ex.push_back({morphage::ImageView<const float>(f.displacement.view()), morphage::ImageView<const float>(f.shading.view()), f.age,
+                  f.curves});
+  return ex;
+}
+
 }  // namespace
 
 TEST_CASE("SegmentAppearanceModel: intensity grows with age at the generating rate; synthesis deepens and darkens",
@@ -76,14 +85,11 @@ TEST_CASE("SegmentAppearanceModel: intensity grows with age at the generating ra
   morphage::Random rng(17);
   std::vector<SamTestFace> faces;
   for (int i = 0; i < 36; ++i) faces.push_back(samTestFace(25 + 55.0 * (i + 0.5) / 36, rng));
-  std::vector<morphage::WrinkleAppearanceExample> ex;
+  const auto ex = samTestExamples(faces);
   double depthSum = 0;
   std::size_t depthCount = 0;
-  for (const auto& f : faces) {
-    ex.push_back({morphage::ImageView<const float>(f.displacement.view()), morphage::ImageView<const float>(f.shading.view()), f.age,
-                  f.curves});
+  for (const auto& f : faces)
     for (double d : f.depths) depthSum += d, ++depthCount;
-  }
   morphage::SegmentAppearanceOptions o;
   o.segmentLength = 32;
   o.segmentWidth = 16;
@@ -164,10 +170,7 @@ TEST_CASE("SegmentAppearanceModel: saved and loaded, it synthesises the same map
   morphage::Random rng(5);
   std::vector<SamTestFace> faces;
   for (int i = 0; i < 8; ++i) faces.push_back(samTestFace(30 + 6.0 * i, rng));
-  std::vector<morphage::WrinkleAppearanceExample> ex;
-  for (const auto& f : faces)
-    ex.push_back({morphage::ImageView<const float>(f.displacement.view()), morphage::ImageView<const float>(f.shading.view()), f.age,
-                  f.curves});
+  const auto ex = samTestExamples(faces);
   morphage::SegmentAppearanceOptions o;
   o.segmentLength = 32;
   o.segmentWidth = 16;

@@ -797,4 +797,12 @@ LSCMResult lscmParameterization(const M& mesh, const LSCMOptions& options = {}) 
   return lscmParameterization(V, F, options);
 }
 
+/// The same for any adapted mesh.
+template <class M, std::enable_if_t<!is_eigen_dense_v<M>, int> = 0>
+LSCMResult meanValueParameterization(const M& mesh, const LSCMOptions& options = {}) {
+  const auto V = validatedVertices(mesh, "meanValueParameterization");
+  const auto F = validatedFaces(mesh, std::size_t(V.rows()), "meanValueParameterization");
+  return meanValueParameterization(V, F, options);
+}
+
 }  // namespace morphage

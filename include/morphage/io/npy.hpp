@@ -427,6 +427,21 @@ std::string npyHeaderBytes(const std::vector<std::size_t>& shape, bool fortranOr
 /// before reading or allocating anything.
 inline NpyHeader readNpyHeader(const std::string& path) { return detail::openNpy(path).header; }
 
+/// Reads `path` as elements of T after checking that its shape is `shape`; a mismatch throws
+/// ParseError naming the file, both shapes and `source` (where the expected shape comes from,
+/// e.g. "meta.json").
+template <class T>
+std::vector<T> readNpyOfShape(const std::string& path, const std::vector<std::size_t>& shape, const std::string& source) {
+  const NpyArray a = readNpy(path);
+  if (a.shape != shape) {
+    std::string want = "(";
+    for (std::size_t d = 0; d < shape.size(); ++d) want += (d ? ", " : "") + std::to_string(shape[d]);
+    want += shape.size() == 1 ? ",)" : ")";
+    throw ParseError(path, -1, -1, "array of shape " + a.shapeString() + ", expected " + want + " (" + source + ")");
+  }
+  return a.toVector<T>();
+}
+
 /// Serialises elements (in the given order) with a version 1.0 header padded to 64 bytes.
 template <class T>
 std::string encodeNpy(const T* data, const std::vector<std::size_t>& shape, bool fortranOrder = false) {

@@ -29,19 +29,6 @@
 
 namespace morphage {
 
-namespace detail {
-template <class T>
-std::vector<T> readAppearanceArray(const std::string& path, const std::vector<std::size_t>& shape) {
-  const NpyArray a = readNpy(path);
-  if (a.shape != shape) {
-    std::string got, want;
-    for (auto s : a.shape) got += (got.empty() ? "" : "x") + std::to_string(s);
-    for (auto s : shape) want += (want.empty() ? "" : "x") + std::to_string(s);
-    throw ParseError(path, -1, -1, "array of shape " + got + ", expected " + want + " (appearance.json)");
-  }
-  return a.toVector<T>();
-}
-}  // namespace detail
 
 /// Writes `model` into `dir` (created, or replaced as a whole); `extraMeta` (an object) adds
 /// members to appearance.json.
@@ -123,10 +110,10 @@ inline SegmentAppearanceModel loadSegmentAppearanceModel(const std::string& dir)
     p.flat = float(j.getDouble("flat", 0));
     const std::size_t D = std::size_t(L) * std::size_t(Wd) * std::size_t(C), k = std::size_t(K);
     const std::string b = dir + "/" + name;
-    const auto mean = detail::readAppearanceArray<float>(b + "_mean.npy", {D});
-    const auto basis = detail::readAppearanceArray<float>(b + "_basis.npy", {D, k});
-    const auto sd = detail::readAppearanceArray<float>(b + "_stddev.npy", {k});
-    const auto beta = detail::readAppearanceArray<double>(b + "_beta.npy", {k});
+    const auto mean = readNpyOfShape<float>(b + "_mean.npy", {D}, "appearance.json");
+    const auto basis = readNpyOfShape<float>(b + "_basis.npy", {D, k}, "appearance.json");
+    const auto sd = readNpyOfShape<float>(b + "_stddev.npy", {k}, "appearance.json");
+    const auto beta = readNpyOfShape<double>(b + "_beta.npy", {k}, "appearance.json");
     Eigen::MatrixXf B(static_cast<Eigen::Index>(D), static_cast<Eigen::Index>(k));
     for (std::size_t r = 0; r < D; ++r)
       for (std::size_t c = 0; c < k; ++c) B(Eigen::Index(r), Eigen::Index(c)) = basis[r * k + c];
@@ -143,7 +130,7 @@ inline SegmentAppearanceModel loadSegmentAppearanceModel(const std::string& dir)
     using Map = BSplineScatteredApprox<2, Eigen::Dynamic, double>;
     Map probe({0.0, 0.0}, {double(tex[0]), double(tex[1])}, {sp[0], sp[1]}, levels);
     const std::size_t nodes = std::size_t(probe.spans()[0] + 3) * std::size_t(probe.spans()[1] + 3);
-    auto lattice = detail::readAppearanceArray<double>(b + "_map.npy", {nodes, k});
+    auto lattice = readNpyOfShape<double>(b + "_map.npy", {nodes, k}, "appearance.json");
     p.map = Map::fromLattice({0.0, 0.0}, {double(tex[0]), double(tex[1])}, {sp[0], sp[1]}, levels, K, std::move(lattice));
   }
   return SegmentAppearanceModel::fromParts(WrinkleSegmenter(std::size_t(L), std::size_t(Wd), std::size_t(O)), std::size_t(tex[0]),

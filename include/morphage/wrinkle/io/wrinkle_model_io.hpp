@@ -31,14 +31,7 @@ namespace morphage {
 namespace detail {
 template <class T>
 std::vector<T> readWrinkleGrid(const std::string& path, const std::vector<std::size_t>& shape) {
-  const NpyArray a = readNpy(path);
-  if (a.shape != shape) {
-    std::string got, want;
-    for (auto s : a.shape) got += (got.empty() ? "" : "x") + std::to_string(s);
-    for (auto s : shape) want += (want.empty() ? "" : "x") + std::to_string(s);
-    throw ParseError(path, -1, -1, "array of shape " + got + ", expected " + want + " (meta.json size)");
-  }
-  return a.toVector<T>();
+  return readNpyOfShape<T>(path, shape, "meta.json size");
 }
 }  // namespace detail
 
