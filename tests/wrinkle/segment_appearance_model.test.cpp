@@ -78,6 +78,17 @@ std::vector<morphage::WrinkleAppearanceExample> samTestExamples(const std::vecto
   return ex;
 }
 
+// Small segments for small test maps: 32 x 16, overlap 8, a coarse 2-level coefficient map.
+morphage::SegmentAppearanceOptions samTestOptions(int components) {
+  morphage::SegmentAppearanceOptions o;
+  o.segmentLength = 32;
+  o.segmentWidth = 16;
+  o.overlap = 8;
+  o.components = components;
+  o.mapLevels = 2;
+  return o;
+}
+
 }  // namespace
 
 TEST_CASE("SegmentAppearanceModel: intensity grows with age at the generating rate; synthesis deepens and darkens",
@@ -90,12 +101,7 @@ TEST_CASE("SegmentAppearanceModel: intensity grows with age at the generating ra
   std::size_t depthCount = 0;
   for (const auto& f : faces)
     for (double d : f.depths) depthSum += d, ++depthCount;
-  morphage::SegmentAppearanceOptions o;
-  o.segmentLength = 32;
-  o.segmentWidth = 16;
-  o.overlap = 8;
-  o.components = 12;
-  o.mapLevels = 2;
+  const auto o = samTestOptions(12);
   const auto model = morphage::SegmentAppearanceModel::train(ex, o);
   CHECK(model.trainingSegments() >= 36 * 4 * 2);
   CHECK(model.shape().pca.numComponents() == 12);
@@ -140,10 +146,7 @@ TEST_CASE("SegmentAppearanceModel: intensity grows with age at the generating ra
 TEST_CASE("SegmentAppearanceModel: bad training input is refused", "[wrinkle][appearance_model]") {
   morphage::Random rng(3);
   const SamTestFace a = samTestFace(40, rng), b = samTestFace(60, rng);
-  morphage::SegmentAppearanceOptions o;
-  o.segmentLength = 32;
-  o.segmentWidth = 16;
-  o.overlap = 8;
+  const auto o = samTestOptions(20);
   CHECK_THROWS_WITH(morphage::SegmentAppearanceModel::train({}, o), Catch::Contains("no example faces"));
   morphage::Image<float> small(50, 50, 3, 0.f);
   std::vector<morphage::WrinkleAppearanceExample> ex{
@@ -171,12 +174,7 @@ TEST_CASE("SegmentAppearanceModel: saved and loaded, it synthesises the same map
   std::vector<SamTestFace> faces;
   for (int i = 0; i < 8; ++i) faces.push_back(samTestFace(30 + 6.0 * i, rng));
   const auto ex = samTestExamples(faces);
-  morphage::SegmentAppearanceOptions o;
-  o.segmentLength = 32;
-  o.segmentWidth = 16;
-  o.overlap = 8;
-  o.components = 6;
-  o.mapLevels = 2;
+  const auto o = samTestOptions(6);
   const auto model = morphage::SegmentAppearanceModel::train(ex, o);
   const std::string dir = morphage_test::tmpPath("segment_appearance_model");
 
