@@ -1,5 +1,6 @@
-// `morphage wrinkles appearance|render`: train the learned segment appearance (thesis 5.5.4-5.5.5)
-// from a population folder, and draw curves with it into shading and displacement maps. The
+// `morphage wrinkles appearance|render|synth-data|detect`: train the learned segment appearance
+// (thesis 5.5.4-5.5.5) from a population folder, draw curves with it into shading and
+// displacement maps, write a synthetic population, and detect wrinkles in a texture (5.8). The
 // model directory is wrinkle/io/segment_appearance_io.hpp's; the population folder holds, per
 // face of the curves JSON, `<id>_displacement.npy` (S x S x C float) and `<id>_texture.png` (the
 // face's `id`, or its zero-based index where it has none), S x S = the curves' texture_size.
@@ -15,7 +16,9 @@
 #include <morphage/synth/synthetic_wrinkle_population.hpp>
 #include <morphage/wrinkle/io/labeled_curves_json.hpp>
 #include <morphage/wrinkle/io/segment_appearance_io.hpp>
+#include <morphage/wrinkle/io/wrinkle_model_io.hpp>
 #include <morphage/wrinkle/segment_appearance_model.hpp>
+#include <morphage/wrinkle/wrinkle_detector.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -246,6 +249,97 @@ inline void synthData(const SynthDataArgs& a) {
                a.size, a.size, a.outDir.c_str());
 }
 
+struct DetectArgs {
+  std::string image, model, out, overlay;
+  double threshold = 0.2, sigma = 1.5, age = 0;
+  bool noPrior = false;
+};
+
+inline void detect(const DetectArgs& a) {
+  if (lowerExtension(a.out) != ".json") throw morphage::InvalidArgument("--out must be a .json file, got " + a.out);
+  morphage::AtomicFileSet::checkWritable(a.out);
+  if (!a.overlay.empty()) {
+    if (lowerExtension(a.overlay) != ".png") throw morphage::InvalidArgument("--overlay must be a .png file, got " + a.overlay);
+    morphage::AtomicFileSet::checkWritable(a.overlay);
+  }
+  if (!(a.age >= 0 && a.age <= 150)) throw morphage::InvalidArgument("--age must be in 0..150");
+  morphage::WrinkleDetectorOptions o;
+  o.threshold = a.threshold;
+  o.sigma = a.sigma;
+  const morphage::WrinkleDetector det(o);  // checks the options before any reading
+  const morphage::Image<float> rgb = readFloatImageFile(a.image).image;
+  // linear luminance (Rec. 709) of the sRGB texture
+  morphage::Image<float> lum(rgb.width(), rgb.height(), 1);
+  for (std::size_t k = 0; k < lum.size(); ++k) {
+    const float* p = rgb.data() + k * rgb.channels();
+    lum.data()[k] = rgb.channels() >= 3 ? 0.2126f * morphage::srgbToLinear(p[0]) + 0.7152f * morphage::srgbToLinear(p[1]) +
+                                              0.0722f * morphage::srgbToLinear(p[2])
+                                        : morphage::srgbToLinear(p[0]);
+  }
+  const morphage::WrinkleModel model = morphage::loadWrinkleModel(a.model);
+  const morphage::ParzenMap3D<float>& prior = model.occurrence;
+  if (std::size_t(prior.width()) != lum.width() || std::size_t(prior.height()) != lum.height())
+    throw morphage::InvalidArgument(a.image + " is " + std::to_string(lum.width()) + "x" + std::to_string(lum.height()) + ", the model " +
+                                    a.model + " is " + std::to_string(prior.width()) + "x" + std::to_string(prior.height()));
+  const auto found = det.detect(morphage::ImageView<const float>(lum.view()), a.noPrior ? nullptr : &prior);
+  morphage::LabeledCurveSet set;
+  set.width = prior.width();
+  set.height = prior.height();
+  morphage::LabeledFace face;
+  face.age = a.age;
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    morphage::LabeledWrinkle w;
+    w.id = "d" + std::to_string(i);
+    const auto& cp = found[i].curve.controlPoints();
+    w.controlPoints.assign(cp.begin(), cp.end());
+    w.probability = std::min(1.0, found[i].strength);
+    // the region of the model's labelled point nearest the curve's middle
+    const Eigen::Vector2d mid = found[i].curve.bandPoint(0.5, 0.5);
+    const int mx = std::clamp(int(mid.x()), 0, set.width - 1), my = std::clamp(int(mid.y()), 0, set.height - 1);
+    const auto& maps = model.maps;
+    if (!maps.region.empty()) {
+      const std::uint8_t r = maps.region[std::size_t(mx) * std::size_t(set.height) + std::size_t(my)];
+      if (r < maps.regionNames.size()) w.region = maps.regionNames[r];
+    }
+    face.wrinkles.push_back(std::move(w));
+  }
+  set.faces.push_back(std::move(face));
+  morphage::JsonValue extra = morphage::JsonValue::object();
+  extra.set("detected_from", a.image);
+  extra.set("prior", !a.noPrior);
+  extra.set("threshold", a.threshold);
+  extra.set("sigma", a.sigma);
+  morphage::AtomicFileSet files;
+  files.addBytes(a.out, morphage::toJson(morphage::labeledCurvesToJson(set, extra), 1));
+  if (!a.overlay.empty()) {
+    // grey texture, the thresholded response in blue, the detected curves in green
+    const auto R = det.response(morphage::ImageView<const float>(lum.view()), a.noPrior ? nullptr : &prior);
+    const std::size_t W = lum.width(), H = lum.height();
+    morphage::Image<std::uint8_t> pic(W, H, 3);
+    for (std::size_t y = 0; y < H; ++y)
+      for (std::size_t x = 0; x < W; ++x) {
+        const float g = morphage::linearToSrgb(std::clamp(lum(x, y), 0.f, 1.f));
+        const float r = R.maximum > 0 ? R.value(x, y) / R.maximum : 0.f;
+        const float b = r >= float(a.threshold) ? std::min(1.f, 0.4f + r) : 0.f;
+        pic(x, y, 0) = std::uint8_t(std::lround(255 * g * (1 - 0.6f * b)));
+        pic(x, y, 1) = std::uint8_t(std::lround(255 * g * (1 - 0.6f * b)));
+        pic(x, y, 2) = std::uint8_t(std::lround(255 * std::max(g, b)));
+      }
+    for (const auto& w : found)
+      for (const auto& p : w.curve.resample(std::max(2, int(2 * w.curve.length())))) {
+        const int x = int(p.x()), y = int(p.y());
+        if (x < 0 || y < 0 || x >= int(W) || y >= int(H)) continue;
+        pic(std::size_t(x), std::size_t(y), 0) = 40;
+        pic(std::size_t(x), std::size_t(y), 1) = 230;
+        pic(std::size_t(x), std::size_t(y), 2) = 60;
+      }
+    files.addBytes(a.overlay, morphage::encodePNG(morphage::ImageView<const std::uint8_t>(pic.view())));
+  }
+  files.commit();
+  std::fprintf(stderr, "wrinkles detect: %zu wrinkles in %s (%s the occurrence prior) -> %s\n", found.size(), a.image.c_str(),
+               a.noPrior ? "without" : "with", a.out.c_str());
+}
+
 inline void setup(CLI::App* w) {
   auto* ap = w->add_subcommand("appearance", "Learned shape and shading PCA of wrinkle segments with coefficient maps (thesis 5.5.4-5.5.5)");
   auto a = std::make_shared<AppearanceArgs>();
@@ -284,6 +378,18 @@ inline void setup(CLI::App* w) {
   sd->add_option("--skin", da->skin, "RGB skin patch (.png/.jpg, >= 64 x 64) quilted into every face's base (default: procedural)");
   sd->add_option("--out-dir", da->outDir, "population folder (written as a unit)")->required();
   sd->callback([da] { synthData(*da); });
+
+  auto* dt = w->add_subcommand("detect", "Detect wrinkle curves in a texture: steerable filters times the occurrence prior (thesis 5.8)");
+  auto ta = std::make_shared<DetectArgs>();
+  dt->add_option("--image", ta->image, "texture (.png/.jpg, sRGB; or .npy) in the model's texture space")->required();
+  dt->add_option("--model", ta->model, "wrinkle model directory from `wrinkles train` (its occurrence map is the prior)")->required();
+  dt->add_option("--out", ta->out, "detected curves (labeled-curves JSON, one face)")->required();
+  dt->add_option("--threshold", ta->threshold, "ridge threshold, relative to the strongest response")->capture_default_str();
+  dt->add_option("--sigma", ta->sigma, "scale of the Gaussian derivative filters, pixels")->capture_default_str();
+  dt->add_option("--age", ta->age, "age written into the curves file")->capture_default_str();
+  dt->add_flag("--no-prior", ta->noPrior, "the filter response alone (no occurrence prior)");
+  dt->add_option("--overlay", ta->overlay, "PNG: the texture, the response above the threshold in blue, the curves in green");
+  dt->callback([ta] { detect(*ta); });
 }
 
 }  // namespace wrinkle_appearance

@@ -268,3 +268,68 @@ TEST_CASE("wrinkles synth-data writes a population that wrinkles appearance lear
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--faces"));
   CHECK(!morphage_test::fileExists(tmpPath("wsd_bad")));
 }
+
+TEST_CASE("wrinkles detect finds the wrinkles where the model expects them, not the eye", "[wrinkle][cli]") {
+  const int S = 128;
+  // the model: a population whose wrinkles lie near two horizontal lines
+  LabeledCurveSet pop;
+  pop.width = pop.height = S;
+  Random rng(6);
+  for (int i = 0; i < 40; ++i) {
+    LabeledFace f;
+    f.age = 30 + i;  // the count model needs several ages
+    for (double r : {40.0, 80.0}) {
+      LabeledWrinkle w;
+      const double y = r + 1.5 * rng.normal(), x0 = 20 + 3 * rng.normal();
+      w.controlPoints = {{x0, y}, {x0 + 25, y}, {x0 + 50, y}, {x0 + 75, y}};
+      f.wrinkles.push_back(w);
+    }
+    pop.faces.push_back(f);
+  }
+  const std::string cj = tmpPath("wd_population.json"), model = tmpPath("wd_model");
+  writeLabeledCurves(cj, pop);
+  REQUIRE(run(cli() + " wrinkles train --curves " + cj + " --size 128x128x18 --sigma-s 4 --sigma-phi 1.5 --out " + model + " 2>/dev/null") == 0);
+  // the image: the two wrinkles as dark valleys, a dark disk (an eye) elsewhere
+  Image<std::uint8_t> img(S, S, 3);
+  for (int y = 0; y < S; ++y)
+    for (int x = 0; x < S; ++x) {
+      double v = 0.5;
+      for (double r : {40.0, 80.0})
+        if (x > 22 && x < 93) v -= 0.1 * std::exp(-std::pow(y + 0.5 - r, 2) / (2 * 1.4 * 1.4));
+      const double dx = x + 0.5 - 100, dy = y + 0.5 - 110;
+      if (dx * dx + dy * dy < 12 * 12) v -= 0.3;
+      for (int c = 0; c < 3; ++c) img(std::size_t(x), std::size_t(y), std::size_t(c)) = std::uint8_t(std::lround(255 * linearToSrgb(float(v))));
+    }
+  const std::string png = tmpPath("wd_face.png"), out = tmpPath("wd_found.json"), overlay = tmpPath("wd_overlay.png");
+  writePNG(png, ImageView<const std::uint8_t>(img.view()));
+  REQUIRE(run(cli() + " wrinkles detect --image " + png + " --model " + model + " --out " + out + " --overlay " + overlay + " 2>/dev/null") == 0);
+  REQUIRE(morphage_test::fileExists(overlay));
+  auto precision = [&](const std::string& file, std::size_t& curves) {
+    const LabeledCurveSet found = readLabeledCurves(file);
+    REQUIRE(found.faces.size() == 1);
+    curves = found.faces[0].wrinkles.size();
+    std::size_t ok = 0, n = 0;
+    for (const auto& w : found.faces[0].wrinkles)
+      for (const auto& p : w.curve().resample(50)) {
+        ok += (std::abs(p.y() - 40) <= 3 || std::abs(p.y() - 80) <= 3) && p.x() > 19 && p.x() < 96 ? 1 : 0;
+        ++n;
+      }
+    return n ? double(ok) / double(n) : 0.0;
+  };
+  std::size_t nWith = 0, nWithout = 0;
+  const double pWith = precision(out, nWith);
+  CHECK(nWith == 2);
+  CHECK(pWith >= 0.95);
+  const std::string out2 = tmpPath("wd_found_noprior.json");
+  REQUIRE(run(cli() + " wrinkles detect --image " + png + " --model " + model + " --out " + out2 + " --no-prior 2>/dev/null") == 0);
+  const double pWithout = precision(out2, nWithout);
+  INFO("precision with the prior " << pWith << " (" << nWith << " curves), without " << pWithout << " (" << nWithout << ")");
+  CHECK(pWithout < pWith);
+  // an image of another size: named, nothing written
+  Image<std::uint8_t> small(64, 64, 3, 128);
+  const std::string spng = tmpPath("wd_small.png"), err = tmpPath("wd_err.txt"), out3 = tmpPath("wd_never.json");
+  writePNG(spng, ImageView<const std::uint8_t>(small.view()));
+  CHECK(run(cli() + " wrinkles detect --image " + spng + " --model " + model + " --out " + out3 + " 2>" + err) == 256);
+  CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("64x64") && Catch::Contains("128x128"));
+  CHECK(!morphage_test::fileExists(out3));
+}
