@@ -113,6 +113,7 @@
 #include "morphage/wrinkle/rejection_wrinkle_sampler.hpp"
 #include "morphage/wrinkle/segment_appearance_model.hpp"
 #include "morphage/wrinkle/wrinkle_appearance.hpp"
+#include "morphage/wrinkle/wrinkle_detector.hpp"
 #include "morphage/wrinkle/wrinkle_maps.hpp"
 #include "morphage/wrinkle/wrinkle_model.hpp"
 #include "morphage/wrinkle/wrinkle_segments.hpp"
