@@ -10,6 +10,9 @@
 //
 // Data: rank-300 factors with weights 0.97^i plus white noise of 1e-3, offset by a mean of
 // magnitude 10, generated once with morphage::Random (seeded).
+//
+// MORPHAGE_BENCH_RPCA_FULL=1 runs the thesis's full size instead (15,804 x 18,432 float32, 1.17 GB;
+// the workload), where the exact build (4.6e12 multiply-adds) is skipped.
 #include <benchmark/benchmark.h>
 
 #include <morphage/core/random.hpp>
@@ -32,7 +35,12 @@ namespace {
 
 using RowMatrixF = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-constexpr Eigen::Index kRandSamples = 3951, kRandDim = 4608, kRandK = 40;
+const bool kRandFull = [] {
+  const char* e = std::getenv("MORPHAGE_BENCH_RPCA_FULL");
+  return e && std::string(e) == "1";
+}();
+const Eigen::Index kRandSamples = kRandFull ? 15804 : 3951, kRandDim = kRandFull ? 18432 : 4608;
+constexpr Eigen::Index kRandK = 40;
 constexpr int kRandQ = 2;
 
 const RowMatrixF& randPopulation() {
@@ -97,6 +105,12 @@ BENCHMARK(BM_RandomizedPCA)->Unit(benchmark::kSecond)->Iterations(3)->UseRealTim
 // The exact build runs in double: in float, LAPACK's ssyevd (the BLAS backend's eigen-solver)
 // reported no convergence on this 3,951 x 3,951 Gram matrix when this benchmark was written.
 void BM_ExactPCADouble(benchmark::State& state) {
+  if (kRandFull) {
+    state.SkipWithError("full size: the exact build (4.6e12 multiply-adds) is skipped");
+    for (auto _ : state) {
+    }
+    return;
+  }
   const RowMatrixF& X = randPopulation();
   morphage::PCABuildOptions eo;
   eo.maxComponents = kRandK;
