@@ -46,6 +46,43 @@ inline std::string faceId(const morphage::LabeledFace& f, std::size_t i) { retur
 /// Band width in texture pixels: given, or 1/32 of the texture width.
 inline double bandWidthFor(double given, int textureWidth) { return given > 0 ? given : std::max(4.0, textureWidth / 32.0); }
 
+/// modes.png: per model (rows: shape, shading) the mean segment and the first two modes at +-1
+/// sigma (thesis Figure 5.16), each tile twice the segment size; shape as grey (the middle
+/// channel, dark = deep), shading as its ratio image.
+inline std::string modesPicture(const morphage::SegmentAppearanceModel& m) {
+  const std::size_t L = m.segmenter().segmentLength(), Wd = m.segmenter().segmentWidth(), z = 2, gap = 4;
+  const std::size_t cols = 5, tw = L * z, th = Wd * z;
+  morphage::Image<std::uint8_t> pic(cols * (tw + gap) + gap, 2 * (th + gap) + gap, 3, 255);
+  for (int row = 0; row < 2; ++row) {
+    const auto& part = row == 0 ? m.shape() : m.shading();
+    const Eigen::Index K = part.pca.numComponents();
+    std::vector<Eigen::VectorXf> tiles;
+    for (int t = 0; t < int(cols); ++t) {
+      Eigen::VectorXf a = Eigen::VectorXf::Zero(K);
+      const int mode = (t + 1) / 2;  // 0: mean; 1, 1, 2, 2
+      if (t > 0 && mode - 1 < K) a(mode - 1) = (t % 2 == 1) ? 1.f : -1.f;
+      tiles.push_back(part.pca.instance(a));
+    }
+    const std::size_t C = part.channels, g = C > 1 ? 1 : 0;
+    float lo = 1e30f, hi = -1e30f;
+    for (const auto& v : tiles)
+      for (std::size_t i = g; i < std::size_t(v.size()); i += C) lo = std::min(lo, v(Eigen::Index(i))), hi = std::max(hi, v(Eigen::Index(i)));
+    for (std::size_t t = 0; t < cols; ++t)
+      for (std::size_t y = 0; y < th; ++y)
+        for (std::size_t x = 0; x < tw; ++x) {
+          const std::size_t idx = ((y / z) * L + x / z) * C;
+          const std::size_t px = gap + t * (tw + gap) + x, py = gap + std::size_t(row) * (th + gap) + y;
+          for (std::size_t c = 0; c < 3; ++c) {
+            double v;
+            if (row == 0) v = hi > lo ? (tiles[t](Eigen::Index(idx + g)) - lo) / (hi - lo) : 0.5;
+            else v = morphage::linearToSrgb(std::clamp(0.6f * tiles[t](Eigen::Index(idx + std::min(c, C - 1))), 0.f, 1.f));
+            pic(px, py, c) = std::uint8_t(std::lround(255 * std::clamp(v, 0.0, 1.0)));
+          }
+        }
+  }
+  return morphage::encodePNG(morphage::ImageView<const std::uint8_t>(pic.view()));
+}
+
 inline void appearance(const AppearanceArgs& a) {
   const morphage::LabeledCurveSet set = morphage::readLabeledCurves(a.curves);
   if (set.numWrinkles() == 0) throw morphage::InvalidArgument(a.curves + ": no wrinkle curves to train on");
@@ -117,7 +154,7 @@ inline void appearance(const AppearanceArgs& a) {
   const morphage::JsonValue* syn = raw.find("synthetic");
   extra.set("synthetic", syn && syn->isBool() && syn->asBool());
   extra.set("trained_on", a.curves);
-  morphage::saveSegmentAppearanceModel(a.outDir, model, extra);
+  morphage::saveSegmentAppearanceModel(a.outDir, model, extra, {{"modes.png", modesPicture(model)}});
   std::fprintf(stderr,
                "wrinkles appearance: %zu faces, %zu curves, %zu segments -> %s\n"
                "  shape: %ld components, intensity %.4f + %.5f age; shading: %ld components, intensity %.4f + %.5f age\n",

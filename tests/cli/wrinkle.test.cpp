@@ -203,7 +203,7 @@ TEST_CASE("wrinkles appearance trains the segment models; render draws deeper, d
   REQUIRE(run(cli() + " wrinkles appearance --curves " + cj + " --data-dir " + pop +
               " --segment 32 --segment-width 16 --overlap 8 --components 8 --band-width 12 --map-levels 2 --out-dir " + model +
               " 2>" + err) == 0);
-  for (const char* f : {"appearance.json", "shape_mean.npy", "shape_basis.npy", "shape_map.npy", "shading_beta.npy"})
+  for (const char* f : {"appearance.json", "shape_mean.npy", "shape_basis.npy", "shape_map.npy", "shading_beta.npy", "modes.png"})
     REQUIRE(morphage_test::fileExists(model + "/" + f));
   const JsonValue meta = readJsonFile(model + "/appearance.json");
   CHECK(meta.at("synthetic").asBool());

@@ -19,6 +19,7 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "morphage/core/atomic_file.hpp"
@@ -31,9 +32,10 @@ namespace morphage {
 
 
 /// Writes `model` into `dir` (created, or replaced as a whole); `extraMeta` (an object) adds
-/// members to appearance.json.
+/// members to appearance.json, `extraFiles` (name, bytes) more files to the same unit (a picture).
 inline void saveSegmentAppearanceModel(const std::string& dir, const SegmentAppearanceModel& model,
-                                       const JsonValue& extraMeta = JsonValue::object()) {
+                                       const JsonValue& extraMeta = JsonValue::object(),
+                                       const std::vector<std::pair<std::string, std::string>>& extraFiles = {}) {
   require(extraMeta.isObject(), "saveSegmentAppearanceModel: extraMeta must be a JSON object");
   require(model.shape().channels > 0, "saveSegmentAppearanceModel: the model is not trained");
   JsonValue meta = JsonValue::object();
@@ -82,6 +84,8 @@ inline void saveSegmentAppearanceModel(const std::string& dir, const SegmentAppe
       writeNpy(b + "_map.npy", p.map.lattice().data(), {p.map.lattice().size() / K, K});
     }
     writeJsonFile(d + "/appearance.json", meta);
+    for (const auto& f : extraFiles)
+      writeAtomically(d + "/" + f.first, [&](std::ostream& o) { o.write(f.second.data(), std::streamsize(f.second.size())); });
   });
 }
 
