@@ -84,7 +84,8 @@ inline std::string modesPicture(const morphage::SegmentAppearanceModel& m) {
 }
 
 inline void appearance(const AppearanceArgs& a) {
-  const morphage::LabeledCurveSet set = morphage::readLabeledCurves(a.curves);
+  const morphage::JsonValue curvesJson = morphage::readJsonFile(a.curves);
+  const morphage::LabeledCurveSet set = morphage::labeledCurvesFromJson(curvesJson);
   if (set.numWrinkles() == 0) throw morphage::InvalidArgument(a.curves + ": no wrinkle curves to train on");
   if (!std::filesystem::is_directory(a.dataDir)) throw morphage::IOError(a.dataDir, "not a directory (--data-dir)");
   if (a.segment < 2 || a.segment > 4096 || a.segmentWidth < 1 || a.segmentWidth > 4096 || a.overlap < 0 || a.overlap >= a.segment)
@@ -149,16 +150,17 @@ inline void appearance(const AppearanceArgs& a) {
   extra.set("shading_sigma", sigma);
   extra.set("faces", double(set.faces.size()));
   extra.set("curves", double(set.numWrinkles()));
+  extra.set("skipped_segments", double(model.skippedSegments()));
   // synthetic data stays labelled synthetic (the curves file of `wrinkles synth-curves` says so)
-  const morphage::JsonValue raw = morphage::readJsonFile(a.curves);
-  const morphage::JsonValue* syn = raw.find("synthetic");
+  const morphage::JsonValue* syn = curvesJson.find("synthetic");
   extra.set("synthetic", syn && syn->isBool() && syn->asBool());
   extra.set("trained_on", a.curves);
   morphage::saveSegmentAppearanceModel(a.outDir, model, extra, {{"modes.png", modesPicture(model)}});
   std::fprintf(stderr,
-               "wrinkles appearance: %zu faces, %zu curves, %zu segments -> %s\n"
+               "wrinkles appearance: %zu faces, %zu curves, %zu segments (%zu skipped: the band leaves the maps) -> %s\n"
                "  shape: %ld components, intensity %.4f + %.5f age; shading: %ld components, intensity %.4f + %.5f age\n",
-               set.faces.size(), set.numWrinkles(), model.trainingSegments(), a.outDir.c_str(), long(model.shape().pca.numComponents()),
+               set.faces.size(), set.numWrinkles(), model.trainingSegments(), model.skippedSegments(), a.outDir.c_str(),
+               long(model.shape().pca.numComponents()),
                model.shape().intercept, model.shape().slope, long(model.shading().pca.numComponents()), model.shading().intercept,
                model.shading().slope);
 }
@@ -318,7 +320,8 @@ inline void detect(const DetectArgs& a) {
   if (std::size_t(prior.width()) != lum.width() || std::size_t(prior.height()) != lum.height())
     throw morphage::InvalidArgument(a.image + " is " + std::to_string(lum.width()) + "x" + std::to_string(lum.height()) + ", the model " +
                                     a.model + " is " + std::to_string(prior.width()) + "x" + std::to_string(prior.height()));
-  const auto found = det.detect(morphage::ImageView<const float>(lum.view()), a.noPrior ? nullptr : &prior);
+  const auto R = det.response(morphage::ImageView<const float>(lum.view()), a.noPrior ? nullptr : &prior);
+  const auto found = det.detect(R);
   morphage::LabeledCurveSet set;
   set.width = prior.width();
   set.height = prior.height();
@@ -350,7 +353,6 @@ inline void detect(const DetectArgs& a) {
   files.addBytes(a.out, morphage::toJson(morphage::labeledCurvesToJson(set, extra), 1));
   if (!a.overlay.empty()) {
     // grey texture, the thresholded response in blue, the detected curves in green
-    const auto R = det.response(morphage::ImageView<const float>(lum.view()), a.noPrior ? nullptr : &prior);
     const std::size_t W = lum.width(), H = lum.height();
     morphage::Image<std::uint8_t> pic(W, H, 3);
     for (std::size_t y = 0; y < H; ++y)

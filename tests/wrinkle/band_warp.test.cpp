@@ -85,9 +85,12 @@ TEST_CASE("BandWarp: a straight band on the pixel grid warps exactly, both ways"
 }
 
 TEST_CASE("BandWarp: a curved band round trip stays within the bilinear error", "[wrinkle][band_warp]") {
-  // An arc of radius 60 px over 90 degrees, 12 px wide, on a 160 x 160 map.
+  // Arcs of radius R over 90 degrees, w px wide, on a 160 x 160 map: the thesis-like case (60, 12),
+  // a thin and a wide band, and one curved enough to stretch the band's outer pixels by 20 %.
+  const auto rw = GENERATE(values<std::pair<double, double>>({{60, 12}, {40, 6}, {120, 20}, {35, 14}}));
   const Eigen::Vector2d centre(20, 25);
-  const double R = 60, w = 12;
+  const double R = rw.first, w = rw.second;
+  INFO("radius " << R << ", width " << w);
   const BandWarpTestBand band = bandWarpTestArc(centre, R, 0.15, 0.15 + M_PI / 2, w);
   const std::size_t S = 160;
   morphage::Image<float> tex(S, S, 2);
@@ -131,7 +134,7 @@ TEST_CASE("BandWarp: a curved band round trip stays within the bilinear error", 
     }
   INFO("round trip: max error " << maxBack << ", RMS " << std::sqrt(sq / double(n)) << ", over " << n / 2 << " texels");
   CHECK(missed == 0);
-  CHECK(n > 2 * 1000);
+  CHECK(double(n / 2) >= 0.8 * R * M_PI / 2 * (w - 3));  // about the band's area
   CHECK(maxBack <= 2.5 * bandWarpTestBilinearBound);
   CHECK(std::sqrt(sq / double(n)) <= bandWarpTestBilinearBound);
   // The same bits at one thread.

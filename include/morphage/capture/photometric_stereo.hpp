@@ -489,13 +489,15 @@ private:
                             std::to_string(channels));
   }
 
-  /// Unit vector from the texel's point towards light j, times the intensity.
-  Eigen::Vector3d lightVector(std::size_t j, std::size_t x, std::size_t y) const {
+  /// Unit vector from the point P (3 values) towards light j, times the intensity; zero at the light.
+  Eigen::Vector3d lightVectorAt(std::size_t j, const double* P) const {
     const PhotometricLight& L = lights_[j];
-    Eigen::Vector3d d = L.directional ? L.direction : Eigen::Vector3d(L.position - Eigen::Vector3d(P_(x, y, 0), P_(x, y, 1), P_(x, y, 2)));
+    const Eigen::Vector3d d = L.directional ? L.direction : Eigen::Vector3d(L.position - Eigen::Vector3d(P[0], P[1], P[2]));
     const double len = d.norm();
     return len > 0 ? Eigen::Vector3d(d * (L.intensity / len)) : Eigen::Vector3d::Zero();
   }
+  /// The same at texel (x, y) of the geometry map.
+  Eigen::Vector3d lightVector(std::size_t j, std::size_t x, std::size_t y) const { return lightVectorAt(j, &P_(x, y, 0)); }
 
   /// A light that faces no texel of the mask (by the vertex normals, or the geometry map's
   /// own normals) cannot be used: that is an error in the light file.
@@ -606,11 +608,7 @@ private:
       mean /= double(C);
       const bool lit = shadow_[j].empty() ? mean > opt_.shadowThreshold : shadow_[j](x, y) != 0 && mean > 0;
       if (!lit) continue;
-      const PhotometricLight& L = lights_[j];
-      const Eigen::Vector3d d = L.directional ? L.direction : Eigen::Vector3d(L.position - Eigen::Vector3d(P[0], P[1], P[2]));
-      const double len = d.norm();
-      if (!(len > 0)) continue;
-      l[j] = d * (L.intensity / len);  // lightVector(j, x, y)
+      l[j] = lightVectorAt(j, P);
       if (l[j].squaredNorm() == 0) continue;
       set |= 1u << j;
     }

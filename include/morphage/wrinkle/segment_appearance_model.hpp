@@ -111,6 +111,8 @@ public:
   std::size_t textureWidth() const noexcept { return texW_; }
   std::size_t textureHeight() const noexcept { return texH_; }
   std::size_t trainingSegments() const noexcept { return shape_.ages.size(); }  ///< 0 for a loaded model
+  /// Segments train skipped because the maps did not cover them (curves near or off the border).
+  std::size_t skippedSegments() const noexcept { return skipped_; }
 
   /// Trains both models from example faces (see the file comment). Throws InvalidArgument for
   /// maps of different sizes or channel counts, curves leaving every map, no usable segment or
@@ -173,6 +175,7 @@ public:
                             std::to_string(skipped) + " skipped where a curve's band leaves the maps); need at least 2");
     if (*std::max_element(ages.begin(), ages.end()) == *std::min_element(ages.begin(), ages.end()))
       throw InvalidArgument("SegmentAppearanceModel::train: all examples have the same age; the intensity regression needs two");
+    m.skipped_ = skipped;
     m.trainPart(m.shape_, segD, mids, ages, opt, "shape PCA");
     m.trainPart(m.shading_, segS, mids, ages, opt, "shading PCA");
     return m;
@@ -269,24 +272,20 @@ private:
     part.beta = part.pca.coefficients(flatSeg).cast<double>();
     Eigen::MatrixXd pts(Eigen::Index(segs.size()), 2), at(Eigen::Index(segs.size()), K);
     for (std::size_t i = 0; i < segs.size(); ++i) {
-      pts.row(Eigen::Index(i)) = mids[i].transpose();
+      // midpoints of segments at the border may lie just outside the texture
+      pts.row(Eigen::Index(i)) << std::clamp(mids[i].x(), 0.0, double(texW_)), std::clamp(mids[i].y(), 0.0, double(texH_));
       at.row(Eigen::Index(i)) = (part.pca.coefficients(X.row(Eigen::Index(4 * i)).transpose()).cast<double>() - part.beta).transpose();
     }
     // 4. the coefficient map over the texture
     reportProgress(opt.progress, "maps", 0, 1);
     part.map = BSplineScatteredApprox<2, Eigen::Dynamic, double>({0.0, 0.0}, {double(texW_), double(texH_)}, {2, 2},
                                                                  std::max(1, opt.mapLevels));
-    Eigen::MatrixXd clamped = pts;  // midpoints of segments near the border may lie just outside
-    for (Eigen::Index i = 0; i < clamped.rows(); ++i) {
-      clamped(i, 0) = std::clamp(clamped(i, 0), 0.0, double(texW_));
-      clamped(i, 1) = std::clamp(clamped(i, 1), 0.0, double(texH_));
-    }
-    part.map.fit(clamped, at);
+    part.map.fit(pts, at);
     // 5. intensities and their linear regression on age
     part.ages = ages;
     part.intensities.assign(segs.size(), 0.0);
     for (std::size_t i = 0; i < segs.size(); ++i) {
-      const Eigen::VectorXd M = part.map.evaluate(Eigen::Vector2d(clamped.row(Eigen::Index(i)).transpose()));
+      const Eigen::VectorXd M = part.map.evaluate(Eigen::Vector2d(pts.row(Eigen::Index(i)).transpose()));
       const double mm = M.squaredNorm();
       part.intensities[i] = mm > 0 ? at.row(Eigen::Index(i)).dot(M) / mm : 0.0;
     }
@@ -302,7 +301,7 @@ private:
   }
 
   WrinkleSegmenter seg_;
-  std::size_t texW_ = 0, texH_ = 0;
+  std::size_t texW_ = 0, texH_ = 0, skipped_ = 0;
   Part shape_, shading_;
 };
 

@@ -143,7 +143,11 @@ public:
 
   /// Detected curves, strongest first.
   std::vector<DetectedWrinkle> detect(ImageView<const float> image, const ParzenMap3D<float>* prior = nullptr) const {
-    const Response R = response(image, prior);
+    return detect(response(image, prior));
+  }
+
+  /// Detected curves from a response computed before (e.g. also drawn into a picture).
+  std::vector<DetectedWrinkle> detect(const Response& R) const {
     std::vector<DetectedWrinkle> out;
     if (!(R.maximum > 0)) return out;
     const std::size_t W = R.value.width(), H = R.value.height();
