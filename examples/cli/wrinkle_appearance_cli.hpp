@@ -185,25 +185,33 @@ inline void render(const RenderArgs& a) {
     if (fi == set.faces.size()) throw morphage::InvalidArgument(a.curves + ": no face with id '" + a.face + "'");
   }
   if (set.faces[fi].wrinkles.empty()) throw morphage::InvalidArgument(a.curves + ": face " + faceId(set.faces[fi], fi) + " has no curves");
-  if (a.size != set.width || a.size != set.height)
-    throw morphage::InvalidArgument("--size " + std::to_string(a.size) + " must equal the curves' texture_size " +
-                                    std::to_string(set.width) + "x" + std::to_string(set.height));
+  if (a.size < 16 || a.size > 16384) throw morphage::InvalidArgument("--size must be in 16..16384, got " + std::to_string(a.size));
+  if (set.width != set.height)
+    throw morphage::InvalidArgument(a.curves + ": texture_size " + std::to_string(set.width) + "x" + std::to_string(set.height) +
+                                    " is not square; --size S draws an S x S texture");
   const morphage::SegmentAppearanceModel model = morphage::loadSegmentAppearanceModel(a.model);
-  if (model.textureWidth() != std::size_t(a.size) || model.textureHeight() != std::size_t(a.size))
+  if (model.textureWidth() != model.textureHeight())
     throw morphage::InvalidArgument(a.model + ": the model was trained on " + std::to_string(model.textureWidth()) + "x" +
-                                    std::to_string(model.textureHeight()) + " textures, --size is " + std::to_string(a.size));
+                                    std::to_string(model.textureHeight()) + " textures; --size S draws square ones");
   const morphage::JsonValue meta = morphage::readJsonFile(a.model + "/appearance.json");
-  const double band = meta.getDouble("band_width", bandWidthFor(0, set.width));
+  // curves and band width in output pixels: resampled from the curves' and the model's texture size
+  const double toOut = double(a.size) / double(set.width);
+  const double band = meta.getDouble("band_width", bandWidthFor(0, int(model.textureWidth()))) * double(a.size) /
+                      double(model.textureWidth());
   std::vector<morphage::BezierBand<double>> curves;
-  for (const auto& w : set.faces[fi].wrinkles) curves.push_back(w.curve(band));
+  for (const auto& w : set.faces[fi].wrinkles) {
+    morphage::BezierBand<double>::Points cp(w.controlPoints.begin(), w.controlPoints.end());
+    for (auto& p : cp) p *= toOut;
+    curves.emplace_back(cp, band);
+  }
   for (std::size_t k = 0; k < curves.size(); ++k)
     for (const auto& p : curves[k].controlPoints())
       if (p.x() < -band || p.y() < -band || p.x() > a.size + band || p.y() > a.size + band)
-        throw morphage::InvalidArgument(a.curves + ": curve " + std::to_string(k) + " leaves the " + std::to_string(a.size) + "x" +
-                                        std::to_string(a.size) + " texture");
+        throw morphage::InvalidArgument(a.curves + ": curve " + std::to_string(k) + " leaves the " + std::to_string(set.width) + "x" +
+                                        std::to_string(set.height) + " texture");
   if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
     throw morphage::IOError(a.outDir, "exists and is not a directory");
-  const auto maps = model.synthesize(curves, a.age, a.sigma, a.seed);
+  const auto maps = model.synthesize(curves, a.age, a.sigma, a.seed, std::size_t(a.size), std::size_t(a.size));
   const std::size_t S = std::size_t(a.size);
   // picture: a grey skin under a light from the upper left, relief from the green displacement
   morphage::Image<std::uint8_t> pic(S, S, 3), shadePng(S, S, 3);
@@ -291,6 +299,7 @@ inline void synthData(const SynthDataArgs& a) {
 struct DetectArgs {
   std::string image, model, out, overlay;
   double threshold = 0.2, sigma = 1.5, age = 0;
+  int scales = 4;
   bool noPrior = false;
 };
 
@@ -305,6 +314,7 @@ inline void detect(const DetectArgs& a) {
   morphage::WrinkleDetectorOptions o;
   o.threshold = a.threshold;
   o.sigma = a.sigma;
+  o.scales = a.scales;
   const morphage::WrinkleDetector det(o);  // checks the options before any reading
   const morphage::Image<float> rgb = readFloatImageFile(a.image).image;
   // linear luminance (Rec. 709) of the sRGB texture
@@ -349,6 +359,14 @@ inline void detect(const DetectArgs& a) {
   extra.set("prior", !a.noPrior);
   extra.set("threshold", a.threshold);
   extra.set("sigma", a.sigma);
+  morphage::JsonValue scales = morphage::JsonValue::array();
+  for (double sc : det.scales()) scales.push_back(sc);
+  extra.set("scales", scales);
+  extra.set("response_maximum", double(R.maximum));
+  morphage::JsonValue noise = morphage::JsonValue::array();
+  for (double n : R.noise) noise.push_back(n);
+  extra.set("noise_per_scale", noise);
+  extra.set("ridge_threshold", double(det.ridgeThreshold(R)));
   morphage::AtomicFileSet files;
   files.addBytes(a.out, morphage::toJson(morphage::labeledCurvesToJson(set, extra), 1));
   if (!a.overlay.empty()) {
@@ -402,7 +420,7 @@ inline void setup(CLI::App* w) {
   r->add_option("--face", ra->face, "id (or index) of the face whose curves are drawn");
   r->add_option("--age", ra->age, "age in years")->required();
   r->add_option("--sigma", ra->sigma, "randomness of the segment coefficients, in standard deviations (eq. 5.15)")->capture_default_str();
-  r->add_option("--size", ra->size, "texture size S (the curves' and the model's)")->required();
+  r->add_option("--size", ra->size, "output texture size S x S (the curves and the model are resampled to it)")->required();
   r->add_option("--seed", ra->seed, "random seed")->required();
   r->add_option("--out-dir", ra->outDir, "output folder: shading.npy, shading.png, displacement.npy, picture.png")->required();
   r->callback([ra] { render(*ra); });
@@ -424,7 +442,9 @@ inline void setup(CLI::App* w) {
   dt->add_option("--model", ta->model, "wrinkle model directory from `wrinkles train` (its occurrence map is the prior)")->required();
   dt->add_option("--out", ta->out, "detected curves (labeled-curves JSON, one face)")->required();
   dt->add_option("--threshold", ta->threshold, "ridge threshold, relative to the strongest response")->capture_default_str();
-  dt->add_option("--sigma", ta->sigma, "scale of the Gaussian derivative filters, pixels")->capture_default_str();
+  dt->add_option("--sigma", ta->sigma, "smallest scale of the Gaussian derivative filters, pixels")->capture_default_str();
+  dt->add_option("--scales", ta->scales, "filter scales sigma x sqrt(2)^i, i < N: grooves of about 0.7 sigma to 0.7 sigma sqrt(2)^(N-1)")
+      ->capture_default_str();
   dt->add_option("--age", ta->age, "age written into the curves file")->capture_default_str();
   dt->add_flag("--no-prior", ta->noPrior, "the filter response alone (no occurrence prior)");
   dt->add_option("--overlay", ta->overlay, "PNG: the texture, the response above the threshold in blue, the curves in green");

@@ -231,10 +231,29 @@ TEST_CASE("wrinkles appearance trains the segment models; render draws deeper, d
   CHECK(run(cli() + " wrinkles appearance --curves " + cj + " --data-dir " + pop + " --out-dir " + model2 + " 2>" + err) == 256);
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("p3_texture.png"));
   CHECK(!morphage_test::fileExists(model2));
-  // render: --size other than the curves' texture, an unknown face
-  CHECK(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --age 40 --size 256 --seed 3 --out-dir " +
+  // render at twice the size: the same wrinkles, magnified (2 x 2 block means against the 128^2 maps)
+  const std::string o256 = tmpPath("wa_r256");
+  REQUIRE(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --age 70 --size 256 --seed 3 --out-dir " + o256 +
+              " 2>/dev/null") == 0);
+  const auto n256 = readNpy(o256 + "/displacement.npy");
+  REQUIRE(n256.shape == std::vector<std::size_t>{256, 256, 3});
+  const auto d256 = n256.toVector<float>();
+  double diff = 0, ref = 0;
+  for (std::size_t y = 0; y < 128; ++y)
+    for (std::size_t x = 0; x < 128; ++x) {
+      double m = 0;
+      for (std::size_t dy = 0; dy < 2; ++dy)
+        for (std::size_t dx = 0; dx < 2; ++dx) m += d256[((2 * y + dy) * 256 + 2 * x + dx) * 3 + 1] / 4.0;
+      diff += std::abs(m - d70[(y * 128 + x) * 3 + 1]);
+      ref += std::abs(d70[(y * 128 + x) * 3 + 1]);
+    }
+  INFO("mean |256^2 block mean - 128^2| / mean |128^2| = " << diff / ref);
+  CHECK(diff / ref < 0.1);
+  // an absurd size, an unknown face
+  CHECK(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --age 40 --size 5 --seed 3 --out-dir " +
             tmpPath("wa_bad1") + " 2>" + err) == 256);
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--size"));
+  CHECK(!morphage_test::fileExists(tmpPath("wa_bad1")));
   CHECK(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --face nobody --age 40 --size 128 --seed 3 --out-dir " +
             tmpPath("wa_bad2") + " 2>" + err) == 256);
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("nobody"));

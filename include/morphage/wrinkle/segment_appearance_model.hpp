@@ -197,19 +197,44 @@ public:
   /// Draws `curves` at `age`: every segment's coefficients from eq. 5.14, varied by N(0, sigma)
   /// per coefficient (eq. 5.15; sigma in standard deviations of the model), from `seed`.
   Maps synthesize(const std::vector<BezierBand<double>>& curves, double age, double sigma, std::uint64_t seed) const {
+    return synthesize(curves, age, sigma, seed, texW_, texH_);
+  }
+
+  /// As above on a `width x height` texture of the same aspect ratio as the model's (the curves
+  /// and their band widths in its pixels): each wrinkle is synthesised in the model's resolution
+  /// (segment count, band pixels and coefficient-map points from the curve scaled to the model's
+  /// texture) and warped straight into the output texture, so a larger texture gets the same
+  /// wrinkles, bilinearly magnified, not a resampled picture of the whole map.
+  Maps synthesize(const std::vector<BezierBand<double>>& curves, double age, double sigma, std::uint64_t seed, std::size_t width,
+                  std::size_t height) const {
     if (shape_.channels == 0) throw InvalidArgument("SegmentAppearanceModel::synthesize: the model is not trained");
     if (!std::isfinite(age)) throw InvalidArgument("SegmentAppearanceModel::synthesize: the age is not finite");
     if (!(sigma >= 0) || !std::isfinite(sigma))
       throw InvalidArgument("SegmentAppearanceModel::synthesize: sigma must be finite and >= 0, got " + std::to_string(sigma));
-    Maps out{Image<float>(texW_, texH_, shape_.channels, 0.f), Image<float>(texW_, texH_, shading_.channels, 1.f)};
+    if (width == 0 || height == 0 || width > 65536 || height > 65536)
+      throw InvalidArgument("SegmentAppearanceModel::synthesize: texture size " + std::to_string(width) + " x " +
+                            std::to_string(height) + " outside 1..65536");
+    const double sx = double(texW_) / double(width), sy = double(texH_) / double(height);
+    if (std::abs(sx / sy - 1) > 1e-3)
+      throw InvalidArgument("SegmentAppearanceModel::synthesize: a " + std::to_string(width) + " x " + std::to_string(height) +
+                            " texture has another aspect ratio than the model's " + std::to_string(texW_) + " x " +
+                            std::to_string(texH_));
+    Maps out{Image<float>(width, height, shape_.channels, 0.f), Image<float>(width, height, shading_.channels, 1.f)};
     for (std::size_t c = 0; c < curves.size(); ++c) {
       Random rng(Random::deriveSeed(seed, c));
-      const BandWarp warp = seg_.bandWarp(curves[c]);
-      const std::size_t n = seg_.segmentCount(curves[c].length());
+      const BezierBand<double>& curve = curves[c];
+      BezierBand<double> inModel = curve;  // the same curve in the model's texture pixels
+      if (sx != 1.0) {
+        BezierBand<double>::Points cp = curve.controlPoints();
+        for (auto& q : cp) q = Eigen::Vector2d(q.x() * sx, q.y() * sy);
+        inModel = BezierBand<double>(cp, curve.width() * sx);
+      }
+      const std::size_t n = seg_.segmentCount(inModel.length());
+      const BandWarp warp(curve, seg_.bandLength(n), seg_.segmentWidth());
       for (const Part* part : {&shape_, &shading_}) {
         std::vector<Image<float>> segs;
         for (std::size_t k = 0; k < n; ++k) {
-          Eigen::VectorXd a = coefficients(*part, segmentMidpoint(curves[c], warp.length(), k), age);
+          Eigen::VectorXd a = coefficients(*part, segmentMidpoint(inModel, warp.length(), k), age);
           for (Eigen::Index j = 0; j < a.size(); ++j) a(j) += sigma * rng.normal();
           const Eigen::VectorXf v = part->pca.instance(a.cast<float>());
           Image<float> s(seg_.segmentLength(), seg_.segmentWidth(), part->channels);
@@ -217,10 +242,10 @@ public:
           segs.push_back(std::move(s));
         }
         const Image<float> band = seg_.concatenate(segs, {part->flat});
-        const auto tex = warp.toTexture(ImageView<const float>(band.view()), texW_, texH_);
+        const auto tex = warp.toTexture(ImageView<const float>(band.view()), width, height);
         Image<float>& dst = part == &shape_ ? out.displacement : out.shading;
-        for (std::size_t y = 0; y < texH_; ++y)
-          for (std::size_t x = 0; x < texW_; ++x) {
+        for (std::size_t y = 0; y < height; ++y)
+          for (std::size_t x = 0; x < width; ++x) {
             if (!tex.mask(x, y)) continue;
             for (std::size_t ch = 0; ch < part->channels; ++ch)
               dst(x, y, ch) = part == &shape_ ? dst(x, y, ch) + tex.values(x, y, ch) : dst(x, y, ch) * tex.values(x, y, ch);
