@@ -4,7 +4,8 @@
 // PCAModel::build (double, see below) on the same data in the same binary, and against scikit-learn's
 // PCA(n_components=40, svd_solver='randomized', iterated_power=2) run as a subprocess of the
 // system python on the same data (its fit time, measured inside python, best of 3, excluding the
-// load). Counters: sklearn_seconds and ratio_vs_sklearn (ours / sklearn, < 1 is faster), and the
+// load). Counters: sklearn_seconds, ratio_vs_sklearn and ratio_sparse_vs_sklearn (ours / sklearn, < 1 is faster; the
+// second with the sparse sign test matrix, one product fewer), and the
 // accuracy of the randomized model against the exact one (max relative sigma error over the 40
 // components, largest principal angle in degrees).
 //
@@ -78,13 +79,15 @@ morphage::RandomizedPCAOptions randOptions() {
   return o;
 }
 
-// Timing of our build, reused for the sklearn ratio.
-double gRandOurSeconds = 0;
+// Timings of our builds (Gaussian, sparse sign test matrix), reused for the sklearn ratios.
+double gRandOurSeconds = 0, gRandSparseSeconds = 0;
 
+// state.range(0): 0 = Gaussian test matrix (as scikit-learn), 8 = sparse sign, 8 per sample.
 void BM_RandomizedPCA(benchmark::State& state) {
   const RowMatrixF& X = randPopulation();
   const Eigen::MatrixXf columns = randColumns(X);
-  const auto opt = randOptions();
+  auto opt = randOptions();
+  opt.sparseNonzeros = int(state.range(0));
   double best = 1e300;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -92,7 +95,7 @@ void BM_RandomizedPCA(benchmark::State& state) {
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     benchmark::DoNotOptimize(model.stddev().data());
   }
-  gRandOurSeconds = best;
+  (opt.sparseNonzeros ? gRandSparseSeconds : gRandOurSeconds) = best;
   state.counters["samples"] = double(kRandSamples);
   state.counters["dimension"] = double(kRandDim);
   state.counters["k"] = double(kRandK);
@@ -100,7 +103,7 @@ void BM_RandomizedPCA(benchmark::State& state) {
   state.counters["threads"] = morphage::parallelThreads();
   state.counters["blas"] = morphage::blasKernelsAvailable<float> ? 1 : 0;
 }
-BENCHMARK(BM_RandomizedPCA)->Unit(benchmark::kSecond)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_RandomizedPCA)->ArgName("sparse")->Arg(0)->Arg(8)->Unit(benchmark::kSecond)->Iterations(3)->UseRealTime();
 
 // The exact build runs in double: in float, LAPACK's ssyevd (the BLAS backend's eigen-solver)
 // reported no convergence on this 3,951 x 3,951 Gram matrix when this benchmark was written.
@@ -176,6 +179,10 @@ void BM_SklearnRandomizedPCA(benchmark::State& state) {
     if (gRandOurSeconds > 0) {
       state.counters["morphage_seconds"] = gRandOurSeconds;
       state.counters["ratio_vs_sklearn"] = gRandOurSeconds / sk;
+    }
+    if (gRandSparseSeconds > 0) {
+      state.counters["morphage_sparse_seconds"] = gRandSparseSeconds;
+      state.counters["ratio_sparse_vs_sklearn"] = gRandSparseSeconds / sk;
     }
   }
 }

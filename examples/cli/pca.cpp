@@ -5,7 +5,7 @@
 //       writes D/mean.npy (n), D/basis.npy (n x k, orthonormal columns), D/stddev.npy (k) and
 //       D/model.json (noise variance, normalisation, sample count, total variance);
 //       --out model.h5 [--group shape] writes a statismo HDF5 file instead.
-//       --method randomized --components K [--power-iterations Q] [--oversampling P] [--seed S]
+//       --method randomized --components K [--power-iterations Q] [--oversampling P] [--seed S] [--sketch gaussian|sparse]
 //       computes the top K components by randomized PCA (model/randomized_pca.hpp) and writes
 //       the same files; --float computes in single precision (either method; files stay float64).
 //   morphage pca project --model D|model.h5 [--group G] --samples Y.npy --out C.npy
@@ -121,6 +121,7 @@ struct BuildArgs {
   int powerIterations = 2;
   long oversampling = 10;
   std::uint64_t seed = 0;
+  std::string sketch = "gaussian";
 };
 
 /// Reads the samples in scalar S and builds the model by the chosen method; the model is
@@ -138,6 +139,7 @@ Model buildModelAs(const BuildArgs& b, const morphage::ProgressCallback& progres
     ro.oversampling = b.oversampling;
     ro.powerIterations = b.powerIterations;
     ro.seed = b.seed;
+    ro.sparseNonzeros = b.sketch == "sparse" ? 8 : 0;
     ro.normalization = normalization;
     ro.progress = progress;
     model = morphage::randomizedPCAFromColumns<S>(X, ro);
@@ -187,6 +189,9 @@ void setupPca(CLI::App& app) {
   build->add_option("--power-iterations", b->powerIterations, "randomized: power iterations Q in [0, 20] (default 2)");
   build->add_option("--oversampling", b->oversampling, "randomized: extra random columns P >= 0 (default 10)");
   build->add_option("--seed", b->seed, "randomized: seed of the random test matrix (default 0)");
+  build->add_option("--sketch", b->sketch, "randomized: test matrix, gaussian (default) or sparse (8 signs per sample, one product fewer, "
+                                           "about twice the error at the same Q)")
+      ->check(CLI::IsMember({"gaussian", "sparse"}));
   build->add_flag("--float", b->useFloat, "compute in single precision (half the memory; files stay float64)");
   build->callback([b, build]() {
     if (b->outDir.empty() && b->out.empty()) throw morphage::InvalidArgument("pca build: give --out-dir D or --out model.h5");
@@ -200,7 +205,7 @@ void setupPca(CLI::App& app) {
       throw morphage::InvalidArgument(b->samples + ": expected a 2-D array (m samples x n values), got " +
                                       std::to_string(h.shape.size()) + "-D");
     const bool randomized = b->method == "randomized";
-    for (const char* opt : {"--power-iterations", "--oversampling", "--seed"})
+    for (const char* opt : {"--power-iterations", "--oversampling", "--seed", "--sketch"})
       if (!randomized && build->count(opt))
         throw morphage::InvalidArgument(std::string("pca build: ") + opt + " needs --method randomized");
     if (randomized) {

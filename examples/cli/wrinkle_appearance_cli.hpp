@@ -168,14 +168,41 @@ inline void appearance(const AppearanceArgs& a) {
 struct RenderArgs {
   std::string model, curves, outDir, face;
   double age = 0, sigma = 0.01;
-  int size = 0;
+  int size = 0, grid = 0;
   std::uint64_t seed = 0;
 };
+
+/// An n x n grid of equal straight horizontal wrinkles over a T x T texture (thesis Figure 5.19:
+/// the same curve looks different where the coefficient maps differ).
+inline morphage::LabeledCurveSet gridCurves(int n, int T) {
+  morphage::LabeledCurveSet set;
+  set.width = set.height = T;
+  morphage::LabeledFace f;
+  f.id = "grid";
+  const double spacing = double(T) / (n + 1), half = 0.35 * spacing;
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      morphage::LabeledWrinkle w;
+      const double y = (r + 1) * spacing, x = (c + 1) * spacing;
+      w.controlPoints = {{x - half, y}, {x - half / 3, y}, {x + half / 3, y}, {x + half, y}};
+      f.wrinkles.push_back(w);
+    }
+  set.faces.push_back(f);
+  return set;
+}
 
 inline void render(const RenderArgs& a) {
   if (!std::isfinite(a.age) || a.age < 0 || a.age > 150) throw morphage::InvalidArgument("--age must be in 0..150");
   if (!(a.sigma >= 0) || a.sigma > 10) throw morphage::InvalidArgument("--sigma must be in 0..10 (standard deviations)");
-  const morphage::LabeledCurveSet set = morphage::readLabeledCurves(a.curves);
+  if (a.size < 16 || a.size > 16384) throw morphage::InvalidArgument("--size must be in 16..16384, got " + std::to_string(a.size));
+  if (a.grid < 0 || a.grid > 32) throw morphage::InvalidArgument("--grid must be in 1..32, got " + std::to_string(a.grid));
+  if ((a.grid > 0) == !a.curves.empty()) throw morphage::InvalidArgument("give either --curves or --grid N");
+  const morphage::SegmentAppearanceModel model = morphage::loadSegmentAppearanceModel(a.model);
+  if (model.textureWidth() != model.textureHeight())
+    throw morphage::InvalidArgument(a.model + ": the model was trained on " + std::to_string(model.textureWidth()) + "x" +
+                                    std::to_string(model.textureHeight()) + " textures; --size S draws square ones");
+  const std::string source = a.grid > 0 ? std::string("--grid") : a.curves;
+  const morphage::LabeledCurveSet set = a.grid > 0 ? gridCurves(a.grid, int(model.textureWidth())) : morphage::readLabeledCurves(a.curves);
   if (set.faces.empty()) throw morphage::InvalidArgument(a.curves + ": no faces");
   std::size_t fi = 0;
   if (!a.face.empty()) {
@@ -185,14 +212,9 @@ inline void render(const RenderArgs& a) {
     if (fi == set.faces.size()) throw morphage::InvalidArgument(a.curves + ": no face with id '" + a.face + "'");
   }
   if (set.faces[fi].wrinkles.empty()) throw morphage::InvalidArgument(a.curves + ": face " + faceId(set.faces[fi], fi) + " has no curves");
-  if (a.size < 16 || a.size > 16384) throw morphage::InvalidArgument("--size must be in 16..16384, got " + std::to_string(a.size));
   if (set.width != set.height)
     throw morphage::InvalidArgument(a.curves + ": texture_size " + std::to_string(set.width) + "x" + std::to_string(set.height) +
                                     " is not square; --size S draws an S x S texture");
-  const morphage::SegmentAppearanceModel model = morphage::loadSegmentAppearanceModel(a.model);
-  if (model.textureWidth() != model.textureHeight())
-    throw morphage::InvalidArgument(a.model + ": the model was trained on " + std::to_string(model.textureWidth()) + "x" +
-                                    std::to_string(model.textureHeight()) + " textures; --size S draws square ones");
   const morphage::JsonValue meta = morphage::readJsonFile(a.model + "/appearance.json");
   // curves and band width in output pixels: resampled from the curves' and the model's texture size
   const double toOut = double(a.size) / double(set.width);
@@ -207,7 +229,7 @@ inline void render(const RenderArgs& a) {
   for (std::size_t k = 0; k < curves.size(); ++k)
     for (const auto& p : curves[k].controlPoints())
       if (p.x() < -band || p.y() < -band || p.x() > a.size + band || p.y() > a.size + band)
-        throw morphage::InvalidArgument(a.curves + ": curve " + std::to_string(k) + " leaves the " + std::to_string(set.width) + "x" +
+        throw morphage::InvalidArgument(source + ": curve " + std::to_string(k) + " leaves the " + std::to_string(set.width) + "x" +
                                         std::to_string(set.height) + " texture");
   if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
     throw morphage::IOError(a.outDir, "exists and is not a directory");
@@ -311,6 +333,7 @@ inline void detect(const DetectArgs& a) {
     morphage::AtomicFileSet::checkWritable(a.overlay);
   }
   if (!(a.age >= 0 && a.age <= 150)) throw morphage::InvalidArgument("--age must be in 0..150");
+  if (a.model.empty() && !a.noPrior) throw morphage::InvalidArgument("--model is required unless --no-prior is given");
   morphage::WrinkleDetectorOptions o;
   o.threshold = a.threshold;
   o.sigma = a.sigma;
@@ -325,16 +348,17 @@ inline void detect(const DetectArgs& a) {
                                               0.0722f * morphage::srgbToLinear(p[2])
                                         : morphage::srgbToLinear(p[0]);
   }
-  const morphage::WrinkleModel model = morphage::loadWrinkleModel(a.model);
+  // without a model (only with --no-prior) the curves lie in the image's own pixels
+  const morphage::WrinkleModel model = a.model.empty() ? morphage::WrinkleModel{} : morphage::loadWrinkleModel(a.model);
   const morphage::ParzenMap3D<float>& prior = model.occurrence;
-  if (std::size_t(prior.width()) != lum.width() || std::size_t(prior.height()) != lum.height())
+  if (!a.model.empty() && (std::size_t(prior.width()) != lum.width() || std::size_t(prior.height()) != lum.height()))
     throw morphage::InvalidArgument(a.image + " is " + std::to_string(lum.width()) + "x" + std::to_string(lum.height()) + ", the model " +
                                     a.model + " is " + std::to_string(prior.width()) + "x" + std::to_string(prior.height()));
   const auto R = det.response(morphage::ImageView<const float>(lum.view()), a.noPrior ? nullptr : &prior);
   const auto found = det.detect(R);
   morphage::LabeledCurveSet set;
-  set.width = prior.width();
-  set.height = prior.height();
+  set.width = int(lum.width());
+  set.height = int(lum.height());
   morphage::LabeledFace face;
   face.age = a.age;
   for (std::size_t i = 0; i < found.size(); ++i) {
@@ -416,7 +440,8 @@ inline void setup(CLI::App* w) {
   auto* r = w->add_subcommand("render", "Draw wrinkle curves at an age into shading and displacement maps with a learned appearance model");
   auto ra = std::make_shared<RenderArgs>();
   r->add_option("--model", ra->model, "model directory from `wrinkles appearance`")->required();
-  r->add_option("--curves", ra->curves, "curves JSON (its first face, or --face)")->required();
+  r->add_option("--curves", ra->curves, "curves JSON (its first face, or --face)");
+  r->add_option("--grid", ra->grid, "instead of --curves: an N x N grid of equal straight wrinkles (Figure 5.19)");
   r->add_option("--face", ra->face, "id (or index) of the face whose curves are drawn");
   r->add_option("--age", ra->age, "age in years")->required();
   r->add_option("--sigma", ra->sigma, "randomness of the segment coefficients, in standard deviations (eq. 5.15)")->capture_default_str();
@@ -439,7 +464,7 @@ inline void setup(CLI::App* w) {
   auto* dt = w->add_subcommand("detect", "Detect wrinkle curves in a texture: steerable filters times the occurrence prior (thesis 5.8)");
   auto ta = std::make_shared<DetectArgs>();
   dt->add_option("--image", ta->image, "texture (.png/.jpg, sRGB; or .npy) in the model's texture space")->required();
-  dt->add_option("--model", ta->model, "wrinkle model directory from `wrinkles train` (its occurrence map is the prior)")->required();
+  dt->add_option("--model", ta->model, "wrinkle model directory from `wrinkles train` (its occurrence map is the prior; optional with --no-prior)");
   dt->add_option("--out", ta->out, "detected curves (labeled-curves JSON, one face)")->required();
   dt->add_option("--threshold", ta->threshold, "ridge threshold, relative to the strongest response")->capture_default_str();
   dt->add_option("--sigma", ta->sigma, "smallest scale of the Gaussian derivative filters, pixels")->capture_default_str();

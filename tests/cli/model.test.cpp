@@ -180,6 +180,7 @@ TEST_CASE("morphage pca build --method randomized writes the exact build's files
   REQUIRE(run(build + base + "_exact") == 0);
   REQUIRE(run(build + base + "_rand --method randomized --power-iterations 3") == 0);
   REQUIRE(run(build + base + "_float --method randomized --float") == 0);
+  REQUIRE(run(build + base + "_sparse --method randomized --sketch sparse --power-iterations 3") == 0);
   const auto names = [](const std::string& dir) {
     std::vector<std::string> v;
     for (const auto& e : fs::directory_iterator(dir)) v.push_back(e.path().filename().string());
@@ -190,9 +191,10 @@ TEST_CASE("morphage pca build --method randomized writes the exact build's files
   CHECK(expected == std::vector<std::string>{"basis.npy", "mean.npy", "model.json", "stddev.npy"});
   CHECK(names(base + "_rand") == expected);
   CHECK(names(base + "_float") == expected);
+  CHECK(names(base + "_sparse") == expected);
   const Eigen::VectorXd sdE = morphage::readNpyVector<double>(base + "_exact/stddev.npy");
   REQUIRE(sdE.size() == 10);
-  for (const std::string v : {"_rand", "_float"}) {
+  for (const std::string v : {"_rand", "_float", "_sparse"}) {
     const Eigen::VectorXd sd = morphage::readNpyVector<double>(base + v + "/stddev.npy");
     REQUIRE(sd.size() == 10);
     CHECK(((sd - sdE).cwiseAbs().array() / sdE.array()).maxCoeff() < 1e-4);
@@ -223,5 +225,7 @@ TEST_CASE("morphage pca build --method randomized writes the exact build's files
             base + "_bad 2>/dev/null") != 0);
   CHECK(run(build + base + "_bad --method randomized --power-iterations 21 2>/dev/null") != 0);
   CHECK(run(build + base + "_bad --power-iterations 2 2>/dev/null") != 0);
+  CHECK(run(build + base + "_bad --sketch sparse 2>/dev/null") != 0);
+  CHECK(run(build + base + "_bad --method randomized --sketch uniform 2>/dev/null") != 0);
   CHECK(!fs::exists(base + "_bad"));
 }

@@ -249,6 +249,23 @@ TEST_CASE("wrinkles appearance trains the segment models; render draws deeper, d
     }
   INFO("mean |256^2 block mean - 128^2| / mean |128^2| = " << diff / ref);
   CHECK(diff / ref < 0.1);
+  // a regular grid of equal wrinkles (Figure 5.19): a groove at every grid point, flat between
+  const std::string og = tmpPath("wa_grid");
+  REQUIRE(run(cli() + " wrinkles render --model " + model + " --grid 3 --age 45 --size 128 --seed 1 --out-dir " + og + " 2>/dev/null") == 0);
+  const auto dg = readNpy(og + "/displacement.npy").toVector<float>();
+  for (int r = 1; r <= 3; ++r)
+    for (int c = 1; c <= 3; ++c) {
+      const std::size_t x = std::size_t(32 * c), y = std::size_t(32 * r);
+      float deepest = 0;
+      for (std::size_t dy = y - 2; dy <= y + 2; ++dy) deepest = std::min(deepest, dg[(dy * 128 + x) * 3 + 1]);
+      INFO("grid point " << r << ", " << c);
+      CHECK(deepest < 0.5f * min40);
+      CHECK(std::abs(dg[(std::size_t(y + 16) * 128 + x) * 3 + 1]) < 0.05f * std::abs(deepest));  // between rows
+    }
+  CHECK(run(cli() + " wrinkles render --model " + model + " --grid 3 --curves " + cj + " --age 45 --size 128 --seed 1 --out-dir " +
+            tmpPath("wa_bad3") + " 2>" + err) == 256);
+  CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--grid"));
+  CHECK(!morphage_test::fileExists(tmpPath("wa_bad3")));
   // an absurd size, an unknown face
   CHECK(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --age 40 --size 5 --seed 3 --out-dir " +
             tmpPath("wa_bad1") + " 2>" + err) == 256);
@@ -344,6 +361,12 @@ TEST_CASE("wrinkles detect finds the wrinkles where the model expects them, not 
   const double pWithout = precision(out2, nWithout);
   INFO("precision with the prior " << pWith << " (" << nWith << " curves), without " << pWithout << " (" << nWithout << ")");
   CHECK(pWithout < pWith);
+  // without a model (only with --no-prior): the same curves as with the model and --no-prior
+  const std::string out4 = tmpPath("wd_found_nomodel.json");
+  REQUIRE(run(cli() + " wrinkles detect --image " + png + " --no-prior --out " + out4 + " 2>/dev/null") == 0);
+  CHECK(readLabeledCurves(out4).faces.at(0).wrinkles.size() == nWithout);
+  CHECK(run(cli() + " wrinkles detect --image " + png + " --out " + tmpPath("wd_never2.json") + " 2>" + tmpPath("wd_err2.txt")) == 256);
+  CHECK_THAT(morphage_test::readTestFile(tmpPath("wd_err2.txt")), Catch::Contains("--model"));
   // an image of another size: named, nothing written
   Image<std::uint8_t> small(64, 64, 3, 128);
   const std::string spng = tmpPath("wd_small.png"), err = tmpPath("wd_err.txt"), out3 = tmpPath("wd_never.json");

@@ -97,6 +97,39 @@ TEST_CASE("randomizedPCA matches the exact build on a 0.9^i spectrum (double and
   }
 }
 
+TEST_CASE("randomizedPCA with a sparse sign test matrix: the same bounds on a 0.9^i spectrum", "[model][randomized_pca]") {
+  const Eigen::Index m = 600, n = 2000, k = 40;
+  const RpcaRowMatrix X = rpcaSpectrumMatrix(m, n, [](Eigen::Index i) { return 10.0 * std::pow(0.9, double(i)); }, 7);
+  morphage::PCABuildOptions eo;
+  eo.maxComponents = k;
+  const auto exact = morphage::PCAModel<double>::build(X, eo);
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Xf = X.cast<float>();
+  for (const std::uint64_t seed : {1, 2, 3}) {
+    morphage::RandomizedPCAOptions ro;
+    ro.components = k;
+    ro.powerIterations = 2;
+    ro.seed = seed;
+    ro.sparseNonzeros = 8;
+    const auto rnd = morphage::randomizedPCA<double>(X, ro);
+    const auto rf = morphage::randomizedPCA<float>(Xf, ro);
+    const double relErr = rpcaMaxRelError(exact.stddev(), rnd.stddev()), angle = rpcaMaxAngleDeg(exact.basis(), rnd.basis());
+    const double relErrF = rpcaMaxRelError(exact.stddev(), rf.stddev().cast<double>());
+    const double angleF = rpcaMaxAngleDeg(exact.basis(), rf.basis().cast<double>());
+    INFO("seed " << seed << ": double sigma error " << relErr << ", angle " << angle << " deg; float " << relErrF << ", " << angleF);
+    CHECK(relErr < 1e-3);
+    CHECK(angle < 1.0);
+    CHECK(relErrF < 1e-3);
+    CHECK(angleF < 1.0);
+    CHECK(rnd.totalVariance() == Approx(exact.totalVariance()).epsilon(1e-10));
+    CHECK((rnd.mean() - exact.mean()).norm() <= 1e-12 * exact.mean().norm());
+    CHECK((morphage::randomizedPCA<double>(X, ro).basis() - rnd.basis()).cwiseAbs().maxCoeff() == 0.0);
+  }
+  morphage::RandomizedPCAOptions bad;
+  bad.components = k;
+  bad.sparseNonzeros = 65;
+  CHECK_THROWS_AS(morphage::randomizedPCA<double>(X, bad), morphage::InvalidArgument);
+}
+
 TEST_CASE("randomizedPCA: power iterations matter on a slowly decaying spectrum", "[model][randomized_pca]") {
   const Eigen::Index m = 400, n = 1200, k = 20;
   const RpcaRowMatrix X = rpcaSpectrumMatrix(m, n, [](Eigen::Index i) { return 1.0 / std::sqrt(double(i) + 1.0); }, 11);

@@ -4,13 +4,15 @@
 /// Gram matrix, for thesis-scale segment models (issue 14: 18,432-dimensional samples, 15,804 of
 /// them) where the exact PCAModel::build costs O(m n min(m, n)). The exact path stays for checks.
 ///
-/// With A = (X - 1 mean^T)^T (n x m, the centred samples as columns), l = k + oversampling and a
-/// Gaussian m x l test matrix Omega:
+/// With A = (X - 1 mean^T)^T (n x m, the centred samples as columns), l = k + oversampling and an
+/// m x l test matrix Omega (a sparse sign matrix, applied in the pass that computes the mean; or
+/// Gaussian, see RandomizedPCAOptions::sparseNonzeros):
 ///   Y = A Omega, Q = qr(Y); then `powerIterations` times Z = qr(A^T Q), Q = qr(A Z);
 ///   finally B^T = A^T Q = Qz Rz, SVD of the l x l matrix Rz^T = Ur S Vr^T, basis = Q Ur (top k).
 /// The mean is subtracted inside every product (A Omega = X^T Omega - mean (1^T Omega)), so the
 /// data is never copied: the work space is O((n + m) l) besides the samples.
-/// Cost: (2 powerIterations + 2) passes of 2 m n l multiply-adds.
+/// Cost: (2 powerIterations + 1) passes of 2 m n l multiply-adds and one pass of about m n
+/// (sparseNonzeros + 4) additions (mean, trace, sparse sketch); + 1 full pass with a Gaussian Omega.
 #pragma once
 
 #include <Eigen/Core>
@@ -44,8 +46,16 @@ struct RandomizedPCAOptions {
   /// Power iterations Q in [0, 20], each followed by a QR re-orthonormalisation. Each costs two
   /// passes over the data; the error of sigma_j shrinks like (sigma_{l+1} / sigma_j)^(4Q + 2).
   int powerIterations = 2;
-  /// Seed of the Gaussian test matrix (results are identical for a seed, whatever the threads).
+  /// Seed of the test matrix (results are identical for a seed, whatever the threads).
   std::uint64_t seed = 0;
+  /// Test matrix Omega. 0 (default): Gaussian, the textbook algorithm (as scikit-learn's). k > 0:
+  /// a sparse sign matrix with k entries +-1 per row at random columns (Martinsson and Tropp
+  /// 2020, sec. 9.2), applied in the pass over the data that computes the mean and the trace, so
+  /// the first product costs little more than reading the data: one full product fewer (at the
+  /// thesis's segment-model size with Q = 2, 1.26 s instead of 1.5 s). The price, measured on
+  /// exact spectra (tests/model/randomized_pca.test.cpp): sigma errors about twice the Gaussian's
+  /// at the same Q, so use it with one power iteration more where accuracy is tight.
+  int sparseNonzeros = 0;
   /// Covariance normalisation, as PCABuildOptions::normalization.
   PCANormalization normalization = PCANormalization::Biased;
   /// Probabilistic-PCA noise variance from the discarded variance, as the exact build computes it.
@@ -97,23 +107,70 @@ PCAModel<Scalar> randomizedPCAFromColumns(
     throw InvalidArgument(w + "oversampling must be >= 0, got " + std::to_string(opt.oversampling));
   if (opt.powerIterations < 0 || opt.powerIterations > 20)
     throw InvalidArgument(w + "powerIterations " + std::to_string(opt.powerIterations) + " outside [0, 20]");
+  if (opt.sparseNonzeros < 0 || opt.sparseNonzeros > 64)
+    throw InvalidArgument(w + "sparseNonzeros " + std::to_string(opt.sparseNonzeros) + " outside [0, 64]");
   const ProgressCallback& cb = opt.progress;
   const Index k = Index(opt.components);
   const Index l = std::min<Index>(k + Index(opt.oversampling), mn);
 
-  // Mean and the exact trace of the centred data, in row chunks (per value) accumulated in
-  // sample order in double: deterministic whatever the thread count.
+  // Mean, the exact trace of the centred data and (sparse test matrix) Y = X^T Omega in one pass,
+  // in row chunks (per value). Sums run in sample order, in double, shifted by the first sample
+  // (trace = sum (d - mean d)^2 = sum d^2 - (sum d)^2 / m with d = x - x_0, no cancellation
+  // against a large mean): deterministic whatever the thread count.
   reportProgress(cb, "mean", 0, 1);
-  const Index rowChunk = 1024;
+  const Index rowChunk = 2048;
   const Index nChunks = (n + rowChunk - 1) / rowChunk;
+  const Index zeta = std::min<Index>(Index(opt.sparseNonzeros), l);
+  // the sparse sign matrix: per sample (row of Omega) zeta distinct columns and signs
+  std::vector<std::int32_t> omegaCol(std::size_t(m * zeta));
+  std::vector<float> omegaSign(omegaCol.size());
+  if (zeta > 0) {
+    Random rng(opt.seed);
+    std::vector<std::int32_t> cols(static_cast<std::size_t>(l));
+    std::iota(cols.begin(), cols.end(), 0);
+    for (Index j = 0; j < m; ++j)
+      for (Index t = 0; t < zeta; ++t) {  // partial Fisher-Yates: zeta distinct columns
+        const std::size_t pick = std::size_t(t) + std::size_t(rng.uniformInt(std::uint64_t(l - t)));
+        std::swap(cols[std::size_t(t)], cols[pick]);
+        omegaCol[std::size_t(j * zeta + t)] = cols[std::size_t(t)];
+        omegaSign[std::size_t(j * zeta + t)] = (rng.bits() & 1) ? 1.f : -1.f;
+      }
+  }
   Vec mean(n);
+  Mat Y0(zeta > 0 ? n : 0, zeta > 0 ? l : 0);
   std::vector<double> chunkSq(std::size_t(nChunks), 0.0);
   std::vector<std::pair<Index, Index>> bad(std::size_t(nChunks), {-1, -1});
   parallel_for(Index(0), nChunks, [&](Index c) {
     const Index r0 = c * rowChunk, h = std::min(rowChunk, n - r0);
-    Eigen::VectorXd acc = Eigen::VectorXd::Zero(h);
-    for (Index j = 0; j < m; ++j) acc += Xt.col(j).segment(r0, h).template cast<double>();
-    if (!acc.allFinite()) {
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(h), sq = Eigen::VectorXd::Zero(h);
+    const Vec x0 = Xt.col(0).segment(r0, h);
+    Mat Yc = Mat::Zero(zeta > 0 ? h : 0, zeta > 0 ? l : 0);
+    // plain loops (they vectorise): Scalar partial sums over blocks of 64 samples, then double
+    Vec sumBlock = Vec::Zero(h), sqBlock = Vec::Zero(h);
+    Scalar* sb = sumBlock.data();
+    Scalar* qb = sqBlock.data();
+    const Scalar* x0p = x0.data();
+    for (Index j = 0; j < m; ++j) {
+      const Scalar* x = Xt.data() + j * Xt.outerStride() + r0;
+      for (Index i = 0; i < h; ++i) {
+        const Scalar d = x[i] - x0p[i];
+        sb[i] += d;
+        qb[i] += d * d;
+      }
+      for (Index t = 0; t < zeta; ++t) {
+        const std::size_t e = std::size_t(j * zeta + t);
+        Scalar* y = Yc.data() + Index(omegaCol[e]) * h;
+        const Scalar sign = Scalar(omegaSign[e]);
+        for (Index i = 0; i < h; ++i) y[i] += sign * x[i];
+      }
+      if ((j & 63) == 63 || j + 1 == m) {
+        sum += sumBlock.template cast<double>();
+        sq += sqBlock.template cast<double>();
+        sumBlock.setZero();
+        sqBlock.setZero();
+      }
+    }
+    if (!sum.allFinite() || !sq.allFinite()) {
       for (Index j = 0; j < m && bad[std::size_t(c)].first < 0; ++j)
         for (Index i = r0; i < r0 + h; ++i)
           if (!std::isfinite(double(Xt(i, j)))) {
@@ -122,11 +179,9 @@ PCAModel<Scalar> randomizedPCAFromColumns(
           }
       return;
     }
-    acc /= double(m);
-    mean.segment(r0, h) = acc.template cast<Scalar>();
-    double sq = 0;
-    for (Index j = 0; j < m; ++j) sq += (Xt.col(j).segment(r0, h).template cast<double>() - acc).squaredNorm();
-    chunkSq[std::size_t(c)] = sq;
+    mean.segment(r0, h) = (x0.template cast<double>() + sum / double(m)).template cast<Scalar>();
+    chunkSq[std::size_t(c)] = (sq - sum.cwiseAbs2() / double(m)).cwiseMax(0.0).sum();
+    if (zeta > 0) Y0.middleRows(r0, h) = Yc;
   });
   std::pair<Index, Index> first{-1, -1};
   for (const auto& b : bad)
@@ -136,6 +191,11 @@ PCAModel<Scalar> randomizedPCAFromColumns(
                           ") has a non-finite value at index " + std::to_string(first.second));
   double trace = 0;
   for (double q : chunkSq) trace += q;
+  if (zeta > 0) {  // centre: A Omega = X^T Omega - mean (1^T Omega)
+    Eigen::Matrix<Scalar, 1, Eigen::Dynamic> colSum = Eigen::Matrix<Scalar, 1, Eigen::Dynamic>::Zero(l);
+    for (std::size_t e = 0; e < omegaCol.size(); ++e) colSum(omegaCol[e]) += Scalar(omegaSign[e]);
+    Y0.noalias() -= mean * colSum;
+  }
   reportProgress(cb, "mean", 1, 1);
 
   // A M = X^T M - mean (1^T M) (n x l) in row panels, and A^T M = X M - 1 (mean^T M) (m x l)
@@ -187,14 +247,17 @@ PCAModel<Scalar> randomizedPCAFromColumns(
 
   // Range finder (HMT algorithm 4.4, subspace iteration with QR between the products).
   reportProgress(cb, "range", 0, 1);
-  Mat Omega(m, l);
-  {
+  Mat Q;
+  if (zeta > 0) {
+    Q = detail::randomizedPcaOrthonormalize<Mat>(Y0);
+    Y0.resize(0, 0);
+  } else {
+    Mat Omega(m, l);
     Random rng(opt.seed);
     for (Index j = 0; j < l; ++j)
       for (Index i = 0; i < m; ++i) Omega(i, j) = Scalar(rng.normal());
+    Q = detail::randomizedPcaOrthonormalize<Mat>(timesA(Omega));
   }
-  Mat Q = detail::randomizedPcaOrthonormalize<Mat>(timesA(Omega));
-  Omega.resize(0, 0);
   reportProgress(cb, "range", 1, 1);
   const int P = opt.powerIterations;
   for (int q = 0; q < P; ++q) {
