@@ -15,7 +15,9 @@
 #include <morphage/core/atomic_file.hpp>
 #include <morphage/io/npy.hpp>
 #include <morphage/io/obj.hpp>
+#include <morphage/io/json.hpp>
 #include <morphage/io/png_encoder.hpp>
+#include <morphage/wrinkle/io/segment_appearance_io.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -42,7 +44,7 @@ namespace morphage_cli {
 namespace {
 
 struct AgeArgs {
-  std::string model, face, texture, outDir, to;
+  std::string model, face, texture, outDir, to, appearance;
   std::optional<double> age;
   std::uint64_t seed = 0;
   double sigma = 0.01;
@@ -87,6 +89,17 @@ void runAge(const AgeArgs& a) {
   opt.renderSize = a.renderSize;
   opt.sigma = a.sigma;
   opt.seed = a.seed;
+  // the learned segment appearance (wrinkles appearance) instead of the parametric groove
+  std::optional<morphage::SegmentAppearanceModel> learned;
+  bool learnedSynthetic = false;
+  if (!a.appearance.empty()) {
+    if (a.noWrinkles) throw morphage::InvalidArgument("--appearance draws wrinkles; it cannot go with --no-wrinkles");
+    learned = morphage::loadSegmentAppearanceModel(a.appearance);
+    const morphage::JsonValue meta = morphage::readJsonFile(a.appearance + "/appearance.json");
+    opt.learnedAppearance = &*learned;
+    opt.learnedBandWidth = meta.getDouble("band_width", std::max(4.0, double(learned->textureWidth()) / 32.0));
+    learnedSynthetic = meta.getBool("synthetic", false);
+  }
   requireMemory(double(requested.size()) * (double(a.size) * a.size * 70.0 + double(a.renderSize) * a.renderSize * 60.0),
                 "age: " + std::to_string(requested.size()) + " ages at " + std::to_string(a.size) + "^2");
   ProgressBar bar("age");
@@ -166,6 +179,8 @@ void runAge(const AgeArgs& a) {
   rep["sigma"] = a.sigma;
   rep["method"] = a.linear ? "linear" : "svr";
   rep["wrinkles"] = !a.noWrinkles;
+  rep["wrinkle_appearance"] = a.appearance.empty() ? std::string("parametric") : "learned: " + a.appearance;
+  if (learned) rep["wrinkle_appearance_synthetic"] = learnedSynthetic;
   rep["map_size"] = a.size;
   rep["sampled_wrinkles"] = res.sampledWrinkles;
   rep["warnings"] = res.warnings;  // input clamping and sampler shortfalls
@@ -254,7 +269,10 @@ void setupAge(CLI::App& app) {
   c->add_option("--age", a->age, "start age (default: estimated by the age SVR)");
   c->add_option("--to", a->to, "target ages A1,A2,...")->required();
   c->add_option("--seed", a->seed, "random seed (wrinkles, skin detail)")->capture_default_str();
-  c->add_option("--sigma", a->sigma, "randomness of the wrinkle strengths")->capture_default_str();
+  c->add_option("--sigma", a->sigma, "randomness of the wrinkle strengths (with --appearance: of the segment coefficients, "
+                                     "in standard deviations)")->capture_default_str();
+  c->add_option("--appearance", a->appearance, "learned wrinkle appearance directory (wrinkles appearance) in the model's "
+                                               "texture layout, instead of the parametric groove");
   c->add_flag("--linear", a->linear, "attribute vectors (linear regression) instead of the SVRs");
   c->add_flag("--no-wrinkles", a->noWrinkles, "shape and colour aging only");
   c->add_flag("--clamp-ages", a->clampAges, "clamp targets outside the model's age range (with a warning) instead of failing");

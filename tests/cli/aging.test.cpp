@@ -98,6 +98,41 @@ TEST_CASE("morphage age writes every output and a truthful report", "[aging][cli
     FAIL("node or tests/browser/node_modules missing: run scripts/install-deps.sh");
 }
 
+TEST_CASE("morphage age --appearance draws the learned segment appearance", "[aging][cli][wrinkle]") {
+  if (!morphage_test::havePeer("python:scipy")) return;
+  // a learned appearance from a SYNTHETIC population at the maps' size (128^2)
+  const std::string pop = tmpPath("cli_aging_app_pop"), app = tmpPath("cli_aging_app");
+  fs::remove_all(pop);
+  fs::remove_all(app);
+  REQUIRE(run(cli() + " -q wrinkles synth-data --faces 24 --size 128 --seed 2 --out-dir " + pop + " 2>/dev/null") == 0);
+  REQUIRE(run(cli() + " -q wrinkles appearance --curves " + pop + "/curves.json --data-dir " + pop +
+              " --segment 32 --segment-width 16 --overlap 8 --components 6 --map-levels 2 --out-dir " + app + " 2>/dev/null") == 0);
+  const std::string out = tmpPath("cli_aging_app_out"), ref = tmpPath("cli_aging_app_ref");
+  fs::remove_all(out);
+  fs::remove_all(ref);
+  REQUIRE(run(agingCliAge(out, "--to 45,75 --appearance " + app)) == 0);
+  REQUIRE(run(agingCliAge(ref, "--to 45,75")) == 0);
+  const morphage::JsonValue rep = morphage::readJsonFile(out + "/report.json");
+  CHECK(rep.at("wrinkle_appearance").asString() == "learned: " + app);
+  CHECK(rep.at("wrinkle_appearance_synthetic").asBool());
+  CHECK(morphage::readJsonFile(ref + "/report.json").at("wrinkle_appearance").asString() == "parametric");
+  const auto d45 = morphage::readNpy(out + "/age_45_displacement.npy").toVector<float>();
+  const auto d75 = morphage::readNpy(out + "/age_75_displacement.npy").toVector<float>();
+  const auto r75 = morphage::readNpy(ref + "/age_75_displacement.npy").toVector<float>();
+  const float deep45 = *std::min_element(d45.begin(), d45.end()), deep75 = *std::min_element(d75.begin(), d75.end());
+  INFO("deepest groove at 45: " << deep45 << ", at 75: " << deep75);
+  CHECK(deep75 < deep45);  // the learned intensity grows with age
+  CHECK(deep75 < -0.01f);
+  CHECK(d75 != r75);
+  CHECK(agingCliRead(out + "/age_75_texture.png") != agingCliRead(ref + "/age_75_texture.png"));
+  // a missing appearance directory: named, nothing written
+  const std::string bad = tmpPath("cli_aging_app_bad"), err = tmpPath("cli_aging_app_err.txt");
+  fs::remove_all(bad);
+  CHECK(run(agingCliAge(bad, "--to 45 --appearance " + tmpPath("no_such_appearance") + " 2>" + err)) != 0);
+  CHECK(agingCliRead(err).find("no_such_appearance") != std::string::npos);
+  CHECK(!fs::exists(bad));
+}
+
 TEST_CASE("morphage age is byte-identical at 1 and 2 threads", "[aging][cli]") {
   if (!morphage_test::havePeer("python:scipy")) return;
   const std::string o1 = tmpPath("cli_aging_t1"), o2 = tmpPath("cli_aging_t2");

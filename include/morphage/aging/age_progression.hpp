@@ -58,6 +58,7 @@
 #include "morphage/render/scene_renderer.hpp"
 #include "morphage/render/texture_sampler.hpp"
 #include "morphage/wrinkle/rejection_wrinkle_sampler.hpp"
+#include "morphage/wrinkle/segment_appearance_model.hpp"
 #include "morphage/wrinkle/wrinkle_appearance.hpp"
 
 namespace morphage {
@@ -93,6 +94,14 @@ struct AgeProgressionOptions {
   double ageTolerance = 0.3;      ///< years
   double keepTolerance = 0.005;   ///< fraction of an attribute's range
   ProgressCallback progress;
+  /// When set (not owned): wrinkles are drawn with this learned segment appearance (thesis
+  /// 5.5.4-5.5.5, `wrinkles appearance`) instead of the model's parametric groove: its shape
+  /// model gives the displacement, its shading ratio multiplies the texture, its coefficients
+  /// vary by N(0, sigma) (eq. 5.15; `sigma` above, in the model's standard deviations) from
+  /// `seed`, the same for every age so a wrinkle keeps its look as it deepens. It must be
+  /// trained in the aging model's texture (UV) layout, at any square size.
+  const SegmentAppearanceModel* learnedAppearance = nullptr;
+  double learnedBandWidth = 0;  ///< its wrinkle band width, in its texture pixels (appearance.json band_width)
   /// Called with each finished frame, in target order, before the next age starts. It may move
   /// out or clear the frame's big members (maps, mesh): what it leaves is what run() returns,
   /// so a consumer that writes each frame at once keeps memory at one frame's worth.
@@ -105,6 +114,14 @@ struct AgeProgressionOptions {
     if (!(sigma >= 0 && sigma <= 1)) throw InvalidArgument("AgeProgression: sigma must be in [0, 1], got " + std::to_string(sigma));
     if (!(identityWeight >= 0 && std::isfinite(identityWeight))) throw InvalidArgument("AgeProgression: identity weight must be >= 0");
     if (!(ageTolerance > 0 && keepTolerance > 0)) throw InvalidArgument("AgeProgression: tolerances must be > 0");
+    if (learnedAppearance) {
+      if (learnedAppearance->textureWidth() != learnedAppearance->textureHeight())
+        throw InvalidArgument("AgeProgression: the learned appearance was trained on " + std::to_string(learnedAppearance->textureWidth()) +
+                              " x " + std::to_string(learnedAppearance->textureHeight()) + " textures; the maps are square");
+      if (!(learnedBandWidth > 0 && learnedBandWidth < double(learnedAppearance->textureWidth())))
+        throw InvalidArgument("AgeProgression: the learned appearance's band width must be in (0, texture width), got " +
+                              std::to_string(learnedBandWidth));
+    }
   }
 };
 
@@ -276,15 +293,18 @@ class AgeProgression {
       fr.expectedWrinkles = opt_.wrinkles ? model_.wrinkles.count.mean(a) : 0.0;
       for (int k = 0; k < counts[i]; ++k) fr.wrinkleIds.push_back(k);
       std::vector<double> str(strengths.begin(), strengths.begin() + counts[i]);
-      WrinkleLayers layers = model_.appearance.draw(curves[i], str, a, S);
-      model_.appearance.addDetail(layers.displacement, detail, a);
-      {
+      WrinkleLayers layers;
+      if (opt_.learnedAppearance) {
+        layers = drawLearned(curves[i], a, S, tex);
+      } else {
+        layers = model_.appearance.draw(curves[i], str, a, S);
         const float dark = float(model_.appearance.darkening);
         float* T = tex.data();
         const float* G = layers.groove.data();
         for (std::size_t k = 0; k < std::size_t(S) * std::size_t(S); ++k)
           for (int c = 0; c < 3; ++c) T[3 * k + std::size_t(c)] *= 1.0f - dark * G[k] * (c == 0 ? 0.85f : 1.0f);
       }
+      model_.appearance.addDetail(layers.displacement, detail, a);
       fr.texture = toBytes(tex);
       fr.displacement = layers.displacement;
       stageDone("wrinkles");
@@ -331,6 +351,29 @@ class AgeProgression {
   }
 
  private:
+  /// The learned appearance's maps for `bands` (S x S texture pixels) at age a: the displacement
+  /// (3 channels; a one-channel model's copied to all three), and `tex` multiplied by the shading
+  /// ratio (likewise). The groove layer stays empty: shading comes from the ratio.
+  WrinkleLayers drawLearned(const std::vector<BezierBand<double>>& bands, double a, int S, Image<float>& tex) const {
+    const SegmentAppearanceModel& L = *opt_.learnedAppearance;
+    const double width = opt_.learnedBandWidth * double(S) / double(L.textureWidth());
+    std::vector<BezierBand<double>> curves;
+    curves.reserve(bands.size());
+    for (const auto& b : bands) curves.emplace_back(b.controlPoints(), width);
+    const SegmentAppearanceModel::Maps maps = L.synthesize(curves, a, opt_.sigma, opt_.seed, std::size_t(S), std::size_t(S));
+    WrinkleLayers out;
+    out.displacement = Image<float>(std::size_t(S), std::size_t(S), 3);
+    const std::size_t n = std::size_t(S) * std::size_t(S), cd = maps.displacement.channels(), cs = maps.shading.channels();
+    float* D = out.displacement.data();
+    float* T = tex.data();
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t c = 0; c < 3; ++c) {
+        D[3 * k + c] = maps.displacement.data()[cd * k + std::min(c, cd - 1)];
+        T[3 * k + c] = std::clamp(T[3 * k + c] * maps.shading.data()[cs * k + std::min(c, cs - 1)], 0.0f, 1.0f);
+      }
+    return out;
+  }
+
   static std::string fmt(double v) {
     char b[32];
     std::snprintf(b, sizeof b, "%g", v);
