@@ -4,7 +4,11 @@
 //  - multilevel B-spline approximation of 100,000 points to 512 x 512 with 8 levels, beside
 //    ITK's BSplineScatteredDataPointSetToImageFilter with the same control lattice (when ITK
 //    is found), with the RMS error against the true smooth function as a counter;
-//  - sampling one 60-wrinkle constellation.
+//  - sampling one 60-wrinkle constellation;
+//  - wrinkle detection (issue 14, thesis 5.8) in a 1024 x 1024 face of SyntheticWrinklePopulation:
+//    the response at the default 4 scales x 36 angles times the occurrence prior (trained on the
+//    population's 40 faces), then tracing and fitting. No peer: OpenCV has no steerable
+//    line detector with a prior.
 // The curves are SYNTHETIC (morphage::SyntheticCurveGenerator), as no labeled set exists.
 #include <benchmark/benchmark.h>
 
@@ -13,6 +17,8 @@
 #include <morphage/wrinkle/parzen_map3d.hpp>
 #include <morphage/wrinkle/rejection_wrinkle_sampler.hpp>
 #include <morphage/synth/synthetic_curves.hpp>
+#include <morphage/synth/synthetic_wrinkle_population.hpp>
+#include <morphage/wrinkle/wrinkle_detector.hpp>
 #include <morphage/wrinkle/wrinkle_model.hpp>
 
 #include <cmath>
@@ -242,6 +248,39 @@ void BM_SampleConstellation_60(benchmark::State& st) {
   st.counters["attempts"] = double(rep.attempts);
 }
 BENCHMARK(BM_SampleConstellation_60)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_WrinkleDetect_1024_prior(benchmark::State& st) {
+  static const int S = 1024;
+  SyntheticWrinklePopulationOptions po;
+  po.size = S;
+  static const SyntheticWrinklePopulation pop(po);
+  static const LabeledCurveSet set = pop.curves(40, 3);
+  static const WrinkleModel model = [] {
+    WrinkleModel::Options mo;
+    mo.sigmaS = 20;
+    return WrinkleModel::train(set, mo);
+  }();
+  static const Image<float> lum = [] {
+    std::size_t fi = 0;
+    while (set.faces[fi].wrinkles.size() < 6) ++fi;
+    const auto f = pop.face(set.faces[fi], fi, 3);
+    Image<float> g(S, S, 1);
+    for (std::size_t k = 0; k < g.size(); ++k)
+      g.data()[k] = 0.2126f * f.texture.data()[3 * k] + 0.7152f * f.texture.data()[3 * k + 1] + 0.0722f * f.texture.data()[3 * k + 2];
+    return g;
+  }();
+  const WrinkleDetector det;
+  std::size_t found = 0;
+  for (auto _ : st) {
+    const auto w = det.detect(ImageView<const float>(lum.view()), &model.occurrence);
+    found = w.size();
+    benchmark::DoNotOptimize(w.data());
+  }
+  st.counters["wrinkles_found"] = double(found);
+  st.counters["scales"] = double(det.scales().size());
+  st.counters["angles"] = model.occurrence.angles();
+}
+BENCHMARK(BM_WrinkleDetect_1024_prior)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 }  // namespace
 

@@ -57,6 +57,20 @@ DetTestScore detTestScore(const std::vector<morphage::DetectedWrinkle>& found, c
   return s;
 }
 
+/// Subtracts a Gaussian valley (depth, sigma in px) along each curve from img.
+void detTestDrawValleys(morphage::Image<float>& img, const std::vector<DetTestBand>& curves, double depth, double sigma) {
+  const int W = int(img.width()), H = int(img.height());
+  for (const auto& c : curves) {
+    const auto pts = c.resample(400);
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x) {
+        double d2 = 1e30;
+        for (const auto& p : pts) d2 = std::min(d2, (p - Eigen::Vector2d(x + 0.5, y + 0.5)).squaredNorm());
+        img(std::size_t(x), std::size_t(y)) -= float(depth * std::exp(-d2 / (2 * sigma * sigma)));
+      }
+  }
+}
+
 }  // namespace
 
 TEST_CASE("WrinkleDetector: the prior keeps wrinkles and drops other edges", "[wrinkle][detection]") {
@@ -64,16 +78,7 @@ TEST_CASE("WrinkleDetector: the prior keeps wrinkles and drops other edges", "[w
   const auto truth = detTestCurves();
   morphage::Image<float> img(S, S, 1, 0.6f);
   morphage::Random rng(9);
-  // wrinkles: Gaussian valleys of depth 0.12, sigma 1.3 px
-  for (const auto& c : truth) {
-    const auto pts = c.resample(400);
-    for (int y = 0; y < S; ++y)
-      for (int x = 0; x < S; ++x) {
-        double d2 = 1e30;
-        for (const auto& p : pts) d2 = std::min(d2, (p - Eigen::Vector2d(x + 0.5, y + 0.5)).squaredNorm());
-        img(std::size_t(x), std::size_t(y)) -= float(0.12 * std::exp(-d2 / (2 * 1.3 * 1.3)));
-      }
-  }
+  detTestDrawValleys(img, truth, 0.12, 1.3);  // wrinkles: Gaussian valleys of depth 0.12, sigma 1.3 px
   // distractors where wrinkles never occur: a dark disk (an eye) and a dark vertical strand (hair)
   for (int y = 0; y < S; ++y)
     for (int x = 0; x < S; ++x) {
@@ -136,15 +141,7 @@ TEST_CASE("WrinkleDetector: thin and wide valleys at the default scales", "[wrin
     const int S = 192;
     morphage::Image<float> img(S, S, 1, 0.6f);
     morphage::Random rng(12);
-    for (const auto& c : truth) {
-      const auto pts = c.resample(400);
-      for (int y = 0; y < S; ++y)
-        for (int x = 0; x < S; ++x) {
-          double d2 = 1e30;
-          for (const auto& p : pts) d2 = std::min(d2, (p - Eigen::Vector2d(x + 0.5, y + 0.5)).squaredNorm());
-          img(std::size_t(x), std::size_t(y)) -= float(0.1 * std::exp(-d2 / (2 * w * w)));
-        }
-    }
+    detTestDrawValleys(img, truth, 0.1, w);
     for (float& v : img.pixels()) v = std::round(255.f * (v + float(0.004 * rng.normal()))) / 255.f;
     const morphage::WrinkleDetector det;
     const auto R = det.response(morphage::ImageView<const float>(img.view()));
