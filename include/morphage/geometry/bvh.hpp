@@ -335,7 +335,7 @@ private:
       vn.store(tn);
       // Closest hit: push the entered children far to near, so the nearest is visited first. Any
       // hit: any order finds a blocker, and the sort's unpredictable branches cost more than the
-      // occasional extra visit (measured: shadow rays 1.4x faster unsorted).
+      // occasional extra visit (measured: shadow rays 1.2-1.4x faster unsorted).
       int order[4], m = 0;
       for (int c = 0; c < 4; ++c)
         if ((entered >> c & 1) && n.count[c] >= 0) order[m++] = c;
