@@ -15,9 +15,7 @@
 #include <morphage/core/atomic_file.hpp>
 #include <morphage/io/npy.hpp>
 #include <morphage/io/obj.hpp>
-#include <morphage/io/json.hpp>
 #include <morphage/io/png_encoder.hpp>
-#include <morphage/wrinkle/io/segment_appearance_io.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -36,6 +34,7 @@
 #include "command.hpp"
 #include "common.hpp"
 #include "contact_sheet.hpp"
+#include "learned_appearance.hpp"
 #include "progress_bar.hpp"
 #include "progression_page.hpp"
 
@@ -90,15 +89,12 @@ void runAge(const AgeArgs& a) {
   opt.sigma = a.sigma;
   opt.seed = a.seed;
   // the learned segment appearance (wrinkles appearance) instead of the parametric groove
-  std::optional<morphage::SegmentAppearanceModel> learned;
-  bool learnedSynthetic = false;
+  std::optional<LearnedAppearance> learned;
   if (!a.appearance.empty()) {
     if (a.noWrinkles) throw morphage::InvalidArgument("--appearance draws wrinkles; it cannot go with --no-wrinkles");
-    learned = morphage::loadSegmentAppearanceModel(a.appearance);
-    const morphage::JsonValue meta = morphage::readJsonFile(a.appearance + "/appearance.json");
-    opt.learnedAppearance = &*learned;
-    opt.learnedBandWidth = meta.getDouble("band_width", std::max(4.0, double(learned->textureWidth()) / 32.0));
-    learnedSynthetic = meta.getBool("synthetic", false);
+    learned = loadLearnedAppearance(a.appearance);
+    opt.learnedAppearance = &learned->model;
+    opt.learnedBandWidth = learned->bandWidth;
   }
   requireMemory(double(requested.size()) * (double(a.size) * a.size * 70.0 + double(a.renderSize) * a.renderSize * 60.0),
                 "age: " + std::to_string(requested.size()) + " ages at " + std::to_string(a.size) + "^2");
@@ -180,7 +176,7 @@ void runAge(const AgeArgs& a) {
   rep["method"] = a.linear ? "linear" : "svr";
   rep["wrinkles"] = !a.noWrinkles;
   rep["wrinkle_appearance"] = a.appearance.empty() ? std::string("parametric") : "learned: " + a.appearance;
-  if (learned) rep["wrinkle_appearance_synthetic"] = learnedSynthetic;
+  if (learned) rep["wrinkle_appearance_synthetic"] = learned->synthetic;
   rep["map_size"] = a.size;
   rep["sampled_wrinkles"] = res.sampledWrinkles;
   rep["warnings"] = res.warnings;  // input clamping and sampler shortfalls

@@ -29,6 +29,7 @@
 
 #include "common.hpp"
 #include "float_image_file.hpp"
+#include "learned_appearance.hpp"
 #include "progress_bar.hpp"
 
 namespace morphage_cli {
@@ -42,9 +43,6 @@ struct AppearanceArgs {
 };
 
 inline std::string faceId(const morphage::LabeledFace& f, std::size_t i) { return f.id.empty() ? std::to_string(i) : f.id; }
-
-/// Band width in texture pixels: given, or 1/32 of the texture width.
-inline double bandWidthFor(double given, int textureWidth) { return given > 0 ? given : std::max(4.0, textureWidth / 32.0); }
 
 /// modes.png: per model (rows: shape, shading) the mean segment and the first two modes at +-1
 /// sigma (thesis Figure 5.16), each tile twice the segment size; shape as grey (the middle
@@ -197,7 +195,8 @@ inline void render(const RenderArgs& a) {
   if (a.size < 16 || a.size > 16384) throw morphage::InvalidArgument("--size must be in 16..16384, got " + std::to_string(a.size));
   if (a.grid < 0 || a.grid > 32) throw morphage::InvalidArgument("--grid must be in 1..32, got " + std::to_string(a.grid));
   if ((a.grid > 0) == !a.curves.empty()) throw morphage::InvalidArgument("give either --curves or --grid N");
-  const morphage::SegmentAppearanceModel model = morphage::loadSegmentAppearanceModel(a.model);
+  const LearnedAppearance learned = loadLearnedAppearance(a.model);
+  const morphage::SegmentAppearanceModel& model = learned.model;
   if (model.textureWidth() != model.textureHeight())
     throw morphage::InvalidArgument(a.model + ": the model was trained on " + std::to_string(model.textureWidth()) + "x" +
                                     std::to_string(model.textureHeight()) + " textures; --size S draws square ones");
@@ -215,11 +214,9 @@ inline void render(const RenderArgs& a) {
   if (set.width != set.height)
     throw morphage::InvalidArgument(a.curves + ": texture_size " + std::to_string(set.width) + "x" + std::to_string(set.height) +
                                     " is not square; --size S draws an S x S texture");
-  const morphage::JsonValue meta = morphage::readJsonFile(a.model + "/appearance.json");
   // curves and band width in output pixels: resampled from the curves' and the model's texture size
   const double toOut = double(a.size) / double(set.width);
-  const double band = meta.getDouble("band_width", bandWidthFor(0, int(model.textureWidth()))) * double(a.size) /
-                      double(model.textureWidth());
+  const double band = learned.bandWidth * double(a.size) / double(model.textureWidth());
   std::vector<morphage::BezierBand<double>> curves;
   for (const auto& w : set.faces[fi].wrinkles) {
     morphage::BezierBand<double>::Points cp(w.controlPoints.begin(), w.controlPoints.end());

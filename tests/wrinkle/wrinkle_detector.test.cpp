@@ -100,15 +100,23 @@ TEST_CASE("WrinkleDetector: the prior keeps wrinkles and drops other edges", "[w
       }
     }
   const auto prior = morphage::ParzenMap3D<float>::build(samples, S, S, 18, 5.0, 1.5);
+  // the defaults, and the thesis's plain single-scale oriented response (no blob suppression)
+  morphage::WrinkleDetectorOptions plain;
+  plain.scales = 1;
+  plain.blobSuppression = 0;
+  for (const auto& o : {morphage::WrinkleDetectorOptions{}, plain}) {
+    const morphage::WrinkleDetector d(o);
+    const auto withPrior = d.detect(morphage::ImageView<const float>(img.view()), &prior);
+    const auto without = d.detect(morphage::ImageView<const float>(img.view()));
+    const DetTestScore a = detTestScore(withPrior, truth), b = detTestScore(without, truth);
+    INFO("scales " << o.scales << ", blob suppression " << o.blobSuppression << ": with prior " << withPrior.size()
+                   << " curves, precision " << a.precision << ", recall " << a.recall << "; without: " << without.size()
+                   << " curves, precision " << b.precision << ", recall " << b.recall);
+    CHECK(a.precision >= 0.9);
+    CHECK(a.recall >= 0.8);
+    CHECK(a.precision > b.precision);
+  }
   const morphage::WrinkleDetector det;
-  const auto withPrior = det.detect(morphage::ImageView<const float>(img.view()), &prior);
-  const auto without = det.detect(morphage::ImageView<const float>(img.view()));
-  const DetTestScore a = detTestScore(withPrior, truth), b = detTestScore(without, truth);
-  INFO("with prior: " << withPrior.size() << " curves, precision " << a.precision << ", recall " << a.recall
-                      << "; without: " << without.size() << " curves, precision " << b.precision << ", recall " << b.recall);
-  CHECK(a.precision >= 0.9);
-  CHECK(a.recall >= 0.8);
-  CHECK(a.precision > b.precision);
   // the strongest response on a wrinkle lies at its angle
   const auto R = det.response(morphage::ImageView<const float>(img.view()));
   const double angle = truth[4].angle(1.5);

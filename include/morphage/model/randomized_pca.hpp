@@ -114,9 +114,10 @@ PCAModel<Scalar> randomizedPCAFromColumns(
   const Index l = std::min<Index>(k + Index(opt.oversampling), mn);
 
   // Mean, the exact trace of the centred data and (sparse test matrix) Y = X^T Omega in one pass,
-  // in row chunks (per value). Sums run in sample order, in double, shifted by the first sample
-  // (trace = sum (d - mean d)^2 = sum d^2 - (sum d)^2 / m with d = x - x_0, no cancellation
-  // against a large mean): deterministic whatever the thread count.
+  // in row chunks (per value). Sums are shifted by the first sample (trace = sum (d - mean d)^2 =
+  // sum d^2 - (sum d)^2 / m with d = x - x_0: no cancellation against a large mean), run in sample
+  // order in Scalar over blocks of 64 samples and in double across blocks: deterministic whatever
+  // the thread count.
   reportProgress(cb, "mean", 0, 1);
   const Index rowChunk = 2048;
   const Index nChunks = (n + rowChunk - 1) / rowChunk;
