@@ -1,12 +1,11 @@
 # The `morphage` command (examples/cli, one file per subcommand, registered statically) and the
 # numbered example programs (examples/NNN_name/*.cpp, one executable each).
 find_package(CLI11 CONFIG REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(morphage_cli ${cli_sources})
 set_target_properties(morphage_cli PROPERTIES OUTPUT_NAME morphage RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-target_link_libraries(morphage_cli PRIVATE morphage::morphage CLI11::CLI11 nlohmann_json::nlohmann_json morphage_project_warnings)
+target_link_libraries(morphage_cli PRIVATE morphage::morphage CLI11::CLI11 morphage_project_warnings)
 # Optional backends. Every morphage process is short, so start-up counts: linked as shared
 # libraries, HDF5 (with the curl/TLS/Kerberos stack its ROS3 driver pulls in), matio and OpenBLAS
 # bring 47 libraries whose mapping and relocation took 35 ms of a `morphage svr train` that
@@ -89,7 +88,7 @@ foreach(dir IN LISTS example_dirs)
   add_executable(example_${name} ${sources})
   set_target_properties(example_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
   target_include_directories(example_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(example_${name} PRIVATE morphage::morphage nlohmann_json::nlohmann_json morphage_project_warnings)
+  target_link_libraries(example_${name} PRIVATE morphage::morphage morphage_project_warnings)
   foreach(opt hdf5 matio)
     if(TARGET morphage::${opt})
       target_link_libraries(example_${name} PRIVATE morphage::${opt})

@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of tests/fuzz with clang (no CMake needed) and runs each one for
 # the given number of seconds (default 60) on a small seed corpus it writes itself.
-#   scripts/fuzz.sh [seconds] [target...]      targets: obj ply off npy image (default: all)
+#   scripts/fuzz.sh [seconds] [target...]      targets: obj ply off npy image json inr libsvm landmarks
+#                                              cameras lights scene hdr curves model_dirs (default: all)
+# Each target also starts from its corpus kept in the tree, tests/fuzz/corpus/<target>/ (a crash
+# found is added there as a test case).
 # Crashes, leaks and timeouts make the script fail; reproducers land in build/fuzz/<target>/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,7 +12,7 @@ ROOT=$(pwd)
 SECONDS_PER_TARGET=${1:-60}
 shift || true
 TARGETS=("$@")
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(obj ply off npy image)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(obj ply off npy image json inr libsvm landmarks cameras lights scene hdr curves model_dirs)
 CXX=${FUZZ_CXX:-}
 if [ -z "$CXX" ]; then
   for c in clang++ clang++-16 clang++-15 clang++-14; do
@@ -70,12 +73,12 @@ int main(int, char** argv) {
   std::string d = argv[1];
   morphage::Image<std::uint8_t> rgb(7, 5, 3);
   for (std::size_t i = 0; i < rgb.size(); ++i) rgb.data()[i] = std::uint8_t(i * 29);
-  morphage::io::writePNG(d + "/rgb.png", rgb);
+  morphage::writePNG(d + "/rgb.png", rgb);
   morphage::Image<std::uint16_t> g(4, 3, 1);
   for (std::size_t i = 0; i < g.size(); ++i) g.data()[i] = std::uint16_t(i * 5000);
-  morphage::io::writePNG(d + "/g16.png", g);
+  morphage::writePNG(d + "/g16.png", g);
   morphage::Image<std::uint8_t> ga(3, 3, 2, 200);
-  morphage::io::writePNG(d + "/ga.png", ga);
+  morphage::writePNG(d + "/ga.png", ga);
   std::string jpg;
   stbi_write_jpg_to_func([](void* c, void* p, int n) { static_cast<std::string*>(c)->append(static_cast<char*>(p), std::size_t(n)); }, &jpg, 8, 8, 3, rgb.data(), 80);
   std::FILE* f = std::fopen((d + "/a.jpg").c_str(), "wb");
@@ -110,7 +113,8 @@ for t in "${TARGETS[@]}"; do
   echo "== fuzz_$t: running ${SECONDS_PER_TARGET}s"
   if ! (cd "$OUT/$t" && ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 \
         "$OUT/fuzz_$t" -max_total_time="$SECONDS_PER_TARGET" -timeout=10 -rss_limit_mb=2048 \
-        -max_len=65536 -print_final_stats=1 corpus seeds > "$OUT/$t/log.txt" 2>&1); then
+        -max_len=65536 -print_final_stats=1 corpus seeds $( [ -d "$ROOT/tests/fuzz/corpus/$t" ] && echo "$ROOT/tests/fuzz/corpus/$t" ) \
+        > "$OUT/$t/log.txt" 2>&1); then
     echo "== fuzz_$t: FAILED (see $OUT/$t/log.txt)"
     tail -n 40 "$OUT/$t/log.txt"
     status=1

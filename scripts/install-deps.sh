@@ -7,7 +7,7 @@ set -euo pipefail
 core=(
   build-essential cmake ninja-build pkg-config git ccache
   libeigen3-dev libnanoflann-dev libstb-dev      # the library's own dependencies
-  catch2 libbenchmark-dev libcli11-dev nlohmann-json3-dev   # tests, benchmarks, the CLI
+  catch2 libbenchmark-dev libcli11-dev   # tests, benchmarks, the CLI
   libhdf5-dev libmatio-dev libopenblas-dev liblapacke-dev   # optional backends (statismo HDF5, BFM .mat, BLAS)
   libomp-14-dev clang libclang-rt-14-dev         # OpenMP for clang, libFuzzer and sanitizers
   python3-numpy python3-scipy python3-h5py python3-pil python3-opencv python3-sklearn  # independent references in tests, benchmark peers

@@ -66,10 +66,6 @@ file(GLOB_RECURSE public_headers CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR
      ${PROJECT_SOURCE_DIR}/include/morphage/*.hpp)
 set(header_sources)
 foreach(h IN LISTS public_headers)
-  file(STRINGS ${PROJECT_SOURCE_DIR}/include/${h} forwarder REGEX "Deprecated forwarding header" LIMIT_COUNT 1)
-  if(forwarder)
-    continue()  # the 0.1 paths: tests/conformance/deprecated_paths.test.cpp compiles them
-  endif()
   if((h MATCHES "hdf5" OR h MATCHES "^morphage/aging/") AND NOT TARGET morphage::hdf5)
     continue()
   endif()

@@ -17,7 +17,7 @@
 #include <morphage/io/obj.hpp>
 #include <morphage/io/png_encoder.hpp>
 
-#include <nlohmann/json.hpp>
+#include <morphage/io/json.hpp>
 
 #include <chrono>
 #include <functional>
@@ -37,6 +37,7 @@
 #include "learned_appearance.hpp"
 #include "progress_bar.hpp"
 #include "progression_page.hpp"
+#include "scan_aging.hpp"
 
 namespace morphage_cli {
 
@@ -44,10 +45,11 @@ namespace {
 
 struct AgeArgs {
   std::string model, face, texture, outDir, to, appearance;
+  std::string scan, scanTexture, landmarks, registration;  // scan in, aged scan out
   std::optional<double> age;
   std::uint64_t seed = 0;
   double sigma = 0.01;
-  bool linear = false, noWrinkles = false, clampAges = false;
+  bool linear = false, noWrinkles = false, clampAges = false, force = false;
   int size = 1024, renderSize = 1024;
 };
 
@@ -64,7 +66,7 @@ void runAge(const AgeArgs& a) {
   const std::vector<double> requested = parseNumbers(a.to, ',', "--to", "target ages A1,A2,...");
   for (std::size_t i = 0; i < requested.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
-      if (ageName(requested[i]) == ageName(requested[j])) throw morphage::InvalidArgument("--to: age " + ageName(requested[i]) + " given twice");
+      if (ageName(requested[i]) == ageName(requested[j])) throw morphage_cli::OptionError("--to: age " + ageName(requested[i]) + " given twice");
   if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
     throw morphage::IOError(a.outDir, "exists and is not a directory");
   {  // the folder (or the nearest existing parent that will hold it) must be writable now
@@ -75,11 +77,21 @@ void runAge(const AgeArgs& a) {
       if (std::filesystem::is_directory(a.outDir + "/age_" + ageName(t) + ".obj"))
         throw morphage::IOError(a.outDir + "/age_" + ageName(t) + ".obj", "is a directory");
   }
+  const bool withScan = !a.scan.empty();
+  if (withScan == !a.face.empty()) throw OptionError("give either --face (registered onto the template) or --scan");
+  if (withScan && a.landmarks.empty() == a.registration.empty())
+    throw OptionError("--scan needs either --landmarks L.txt (the template is registered onto the scan) or --registration R.obj");
+  if (!withScan && (!a.landmarks.empty() || !a.registration.empty() || !a.scanTexture.empty()))
+    throw OptionError("--landmarks, --registration and --scan-texture go with --scan");
   const morphage::AgingModel model = morphage::AgingModel::load(a.model);
-  const morphage::TriangleMesh<double> face = morphage::readOBJ<double>(a.face);
+  // With --scan: the scan, its texture and its registration (read, or computed now), checked
+  // before anything is written; the face to age is the registered template, in the scan's frame.
+  std::optional<ScanInput> scan;
+  if (withScan) scan = readScanInput(a, model);
+  const morphage::TriangleMesh<double> face = withScan ? scan->registration : morphage::readOBJ<double>(a.face);
   morphage::Image<std::uint8_t> texture;
   if (!a.texture.empty()) texture = morphage::readImage(a.texture);
-  else if (!face.textureFile.empty() && std::filesystem::exists(face.textureFile)) texture = morphage::readImage(face.textureFile);
+  else if (!withScan && !face.textureFile.empty() && std::filesystem::exists(face.textureFile)) texture = morphage::readImage(face.textureFile);
   morphage::AgeProgressionOptions opt;
   opt.linear = a.linear;
   opt.wrinkles = !a.noWrinkles;
@@ -88,10 +100,11 @@ void runAge(const AgeArgs& a) {
   opt.renderSize = a.renderSize;
   opt.sigma = a.sigma;
   opt.seed = a.seed;
+  opt.force = a.force;
   // the learned segment appearance (wrinkles appearance) instead of the parametric groove
   std::optional<LearnedAppearance> learned;
   if (!a.appearance.empty()) {
-    if (a.noWrinkles) throw morphage::InvalidArgument("--appearance draws wrinkles; it cannot go with --no-wrinkles");
+    if (a.noWrinkles) throw morphage_cli::OptionError("--appearance draws wrinkles; it cannot go with --no-wrinkles");
     learned = loadLearnedAppearance(a.appearance);
     opt.learnedAppearance = &learned->model;
     opt.learnedBandWidth = learned->bandWidth;
@@ -107,24 +120,20 @@ void runAge(const AgeArgs& a) {
   // Each frame's files are encoded and staged by a helper thread while the next age is
   // computed (the aging leaves a core idle in its serial parts), and the frame's maps are
   // released: memory stays at two frames' worth. Nothing is renamed into place before every
-  // file is written (AtomicFileSet); a failed run removes the staged temporaries and the output
-  // folder if this run created it.
+  // file is written (OutputSet); a failed run removes its staged files and the output folder if
+  // this run created it, and nothing else.
   const std::string dir = a.outDir + "/";
-  const bool createdDir = !std::filesystem::exists(a.outDir);
-  makeDirectory(a.outDir);
-  struct RemoveIfCreated {
-    std::string dir;
-    bool armed;
-    ~RemoveIfCreated() {
-      std::error_code ec;
-      if (armed) std::filesystem::remove(dir, ec);  // only an empty folder is removed
-    }
-  } folderGuard{a.outDir, createdDir};
-  morphage::AtomicFileSet out;  // destroyed (its temporaries removed) before folderGuard
+  morphage::OutputSet out;
+  out.createDirectories(a.outDir);
   std::vector<ProgressionFrame> pageFrames;
   std::future<void> encoding;   // destroyed first: waits for the helper thread
+  const morphage::AgeProgression job(model, opt);
+  std::optional<ScanOutputs> scanOut;
+  std::vector<morphage::Image<std::uint8_t>> scanRenders;
+  if (scan) scanOut.emplace(*scan, job, texture.empty() ? nullptr : &texture);
   opt.onFrame = [&](morphage::AgeFrame& f) {
     if (encoding.valid()) encoding.get();  // one frame in flight; rethrows its error
+    if (scanOut) scanRenders.push_back(scanOut->stageAge(f, out, dir + "scan_age_" + ageName(f.target)));
     auto maps = std::make_shared<morphage::AgeFrame>();
     maps->target = f.target;
     maps->mesh = std::move(f.mesh);
@@ -155,23 +164,23 @@ void runAge(const AgeArgs& a) {
       }
     });
   };
-  const morphage::AgeProgression job(model, opt);
+  const morphage::AgeProgression runJob(model, opt);  // with the frame hook
 
   const auto t0 = std::chrono::steady_clock::now();
-  const morphage::AgeProgressionResult res = job.run(face, texture.empty() ? nullptr : &texture, a.age, requested);
+  const morphage::AgeProgressionResult res = runJob.run(face, texture.empty() ? nullptr : &texture, a.age, requested);
   const double computeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (encoding.valid()) encoding.get();
   bar.finish();
   for (std::size_t i = warnings.size(); i < res.warnings.size(); ++i) std::fprintf(stderr, "age: warning: %s\n", res.warnings[i].c_str());
 
-  nlohmann::json rep;
+  Json rep;
   rep["model"] = a.model;
-  rep["face"] = a.face;
+  rep["face"] = withScan ? std::string("registration.obj") : a.face;
   rep["synthetic_model"] = model.synthetic;
   if (model.synthetic) rep["note"] = "SYNTHETIC model: " + model.note;
   rep["start_age"] = res.startAge;
   rep["start_age_estimated"] = res.startAgeEstimated;
-  rep["seed"] = a.seed;
+  rep["seed"] = jsonUnsigned(a.seed);
   rep["sigma"] = a.sigma;
   rep["method"] = a.linear ? "linear" : "svr";
   rep["wrinkles"] = !a.noWrinkles;
@@ -179,17 +188,33 @@ void runAge(const AgeArgs& a) {
   if (learned) rep["wrinkle_appearance_synthetic"] = learned->synthetic;
   rep["map_size"] = a.size;
   rep["sampled_wrinkles"] = res.sampledWrinkles;
-  rep["warnings"] = res.warnings;  // input clamping and sampler shortfalls
+  rep["warnings"] = jsonArray(res.warnings);  // input clamping, sampler shortfalls, a forced face
   for (const auto& kv : res.startAttributes) rep["start_attributes"][kv.first] = kv.second;
+  {  // how the input sat against the model: x_model = scale R x_input + translation
+    const morphage::FaceAlignment& fa = res.alignment;
+    Json al;
+    al["scale"] = fa.toModel.scale;
+    for (int r = 0; r < 3; ++r) al["rotation"].push_back(jsonArray({fa.toModel.rotation(r, 0), fa.toModel.rotation(r, 1), fa.toModel.rotation(r, 2)}));
+    al["translation"] = jsonArray({fa.toModel.translation.x(), fa.toModel.translation.y(), fa.toModel.translation.z()});
+    al["rms"] = fa.rms;
+    al["rms_relative"] = fa.rmsRelative;
+    al["rms_relative_limit"] = fa.rmsLimit;
+    al["maps"] = "input -> model: x_model = scale * rotation * x_input + translation; meshes are written in the input's frame";
+    rep["alignment"] = al;
+    rep["plausibility"] = jsonObject({{"mahalanobis", fa.mahalanobis}, {"threshold", fa.mahalanobisThreshold}, {"plausible", fa.plausible},
+                                      {"forced", !fa.plausible}});
+    rep["model_units"] = model.units;
+  }
   std::vector<const morphage::Image<std::uint8_t>*> tiles;
   std::vector<std::string> captions;
-  for (const morphage::AgeFrame& f : res.frames) {
-    tiles.push_back(&f.render);
+  for (std::size_t i = 0; i < res.frames.size(); ++i) {
+    const morphage::AgeFrame& f = res.frames[i];
+    tiles.push_back(scan ? &scanRenders[i] : &f.render);  // with --scan the sheet shows the aged scan
     captions.push_back("age " + ageName(f.target));
-    nlohmann::json j;
+    Json j;
     j["target"] = f.target;
     j["predicted"] = f.predicted;
-    j["wrinkle_ids"] = f.wrinkleIds;
+    j["wrinkle_ids"] = jsonArray(f.wrinkleIds);
     j["wrinkle_count"] = f.wrinkleIds.size();
     j["expected_wrinkles"] = f.expectedWrinkles;
     j["seconds"] = f.seconds;
@@ -199,17 +224,20 @@ void runAge(const AgeArgs& a) {
     for (const auto& kv : f.colorAttributes) j["color_attributes"][kv.first] = kv.second;
     rep["ages"].push_back(j);
   }
+  if (scan) {
+    scan->stageRegistration(out, dir);
+    rep["scan"] = scanOut->report();
+  }
   const std::string footer = model.synthetic ? "synthetic model - not measured data" : "";
   const morphage::Image<std::uint8_t> sheet = contactSheet(tiles, captions, std::min(512, a.renderSize), footer);
   out.addBytes(dir + "progression.png", morphage::encodePNG(sheet.view()));
   out.addBytes(dir + "progression.html",
-               progressionHtml(pageFrames, "morphage age progression: " + std::filesystem::path(a.face).filename().string(),
+               progressionHtml(pageFrames, "morphage age progression: " + std::filesystem::path(withScan ? a.scan : a.face).filename().string(),
                                model.synthetic ? "Synthetic aging model (generated faces, not measured data)." : "Aging model: " + a.model));
   rep["compute_seconds"] = computeSeconds;  // the aging (the first frames' files are written meanwhile)
   rep["encode_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - computeSeconds;
-  out.addBytes(dir + "report.json", rep.dump(2) + "\n");
+  out.addBytes(dir + "report.json", jsonText(rep));
   out.commit();
-  folderGuard.armed = false;
   std::fprintf(stderr, "age: %zu ages from %.1f%s -> %s\n", res.frames.size(), res.startAge,
                res.startAgeEstimated ? " (estimated)" : "", a.outDir.c_str());
   for (const auto& f : res.frames)
@@ -222,25 +250,25 @@ void runAge(const AgeArgs& a) {
 /// `face-from-skull --set NAME=VALUE` (absolute) or NAME=+D / NAME=-D (change of the prediction).
 void runFaceFromSkull(const std::string& modelDir, const std::string& skullPath, const std::vector<std::string>& sets,
                       double skullWeight, const std::string& outPath, const std::string& reportPath) {
-  morphage::AtomicFileSet::checkWritable(outPath);
-  if (!reportPath.empty()) morphage::AtomicFileSet::checkWritable(reportPath);
+  morphage::OutputSet::checkWritable(outPath);
+  if (!reportPath.empty()) morphage::OutputSet::checkWritable(reportPath);
   std::map<std::string, morphage::FaceFromSkullTarget> targets;
   for (const std::string& item : sets) {
     const std::size_t e = item.find('=');
     if (e == std::string::npos || e == 0 || e + 1 == item.size())
-      throw morphage::InvalidArgument("--set: expected NAME=VALUE or NAME=+DELTA, got '" + item + "'");
+      throw morphage_cli::OptionError("--set: expected NAME=VALUE or NAME=+DELTA, got '" + item + "'");
     const std::string name = item.substr(0, e), v = item.substr(e + 1);
     morphage::FaceFromSkullTarget t;
     t.relative = v[0] == '+' || v[0] == '-';
     t.value = parseNumbers(v, ',', "--set " + name, "a number, or +D / -D for a change")[0];
-    if (!targets.emplace(name, t).second) throw morphage::InvalidArgument("--set: " + name + " given twice");
+    if (!targets.emplace(name, t).second) throw morphage_cli::OptionError("--set: " + name + " given twice");
   }
   const morphage::AgingModel model = morphage::AgingModel::load(modelDir);
   const morphage::TriangleMesh<double> skull = morphage::readOBJ<double>(skullPath);
   const morphage::FaceFromSkullResult r = morphage::faceFromSkull(model, skull, targets, skullWeight);
-  morphage::AtomicFileSet out;
+  morphage::OutputSet out;
   out.addBytes(outPath, morphage::encodeOBJ(r.face));
-  nlohmann::json rep;
+  Json rep;
   rep["model"] = modelDir;
   rep["skull"] = skullPath;
   if (model.synthetic) rep["note"] = "SYNTHETIC model: " + model.note;
@@ -248,7 +276,7 @@ void runFaceFromSkull(const std::string& modelDir, const std::string& skullPath,
   for (const auto& kv : r.before) rep["attributes"][kv.first]["from_skull"] = kv.second;
   for (const auto& kv : r.attributes) rep["attributes"][kv.first]["fitted"] = kv.second;
   for (const auto& kv : r.targets) rep["attributes"][kv.first]["target"] = kv.second;
-  if (!reportPath.empty()) out.addBytes(reportPath, rep.dump(2) + "\n");
+  if (!reportPath.empty()) out.addBytes(reportPath, jsonText(rep));
   out.commit();
   std::fprintf(stderr, "face-from-skull: %s -> %s%s\n", skullPath.c_str(), outPath.c_str(), model.synthetic ? " (SYNTHETIC model)" : "");
   for (const auto& kv : r.attributes)
@@ -260,7 +288,13 @@ void setupAge(CLI::App& app) {
   auto a = std::make_shared<AgeArgs>();
   auto* c = app.add_subcommand("age", "Age progression of a 3D face: shape aging by attribute fitting plus rendered wrinkles (thesis 6.1, 6.4)");
   c->add_option("--model", a->model, "aging model directory (morphage aging build-model)")->required();
-  c->add_option("--face", a->face, "face mesh registered onto the model template (.obj)")->required();
+  c->add_option("--face", a->face, "face mesh registered onto the model template (.obj), in any frame and units");
+  c->add_option("--scan", a->scan, "instead of --face: a scan (.obj, .ply, .off) in any frame and units; the template is registered "
+                                   "onto it and the aging carried onto the scan itself (scan_age_<a>.obj, _texture.png, _render.png)");
+  c->add_option("--scan-texture", a->scanTexture, "the scan's texture in its own UVs (default: the OBJ's map_Kd)");
+  c->add_option("--landmarks", a->landmarks, "with --scan: landmark lines 'template_vertex_index x y z' in the scan's frame (as nicp)");
+  c->add_option("--registration", a->registration, "with --scan: the template already registered onto the scan (.obj), instead of "
+                                                   "--landmarks");
   c->add_option("--texture", a->texture, "texture in the template's UV domain (default: the OBJ's map_Kd, else the model's mean)");
   c->add_option("--age", a->age, "start age (default: estimated by the age SVR)");
   c->add_option("--to", a->to, "target ages A1,A2,...")->required();
@@ -272,6 +306,7 @@ void setupAge(CLI::App& app) {
   c->add_flag("--linear", a->linear, "attribute vectors (linear regression) instead of the SVRs");
   c->add_flag("--no-wrinkles", a->noWrinkles, "shape and colour aging only");
   c->add_flag("--clamp-ages", a->clampAges, "clamp targets outside the model's age range (with a warning) instead of failing");
+  c->add_flag("--force", a->force, "age a face that does not fit the model (aligned RMS above 5% of the diagonal, or Mahalanobis distance beyond the chi-square 0.9999 quantile) with a warning instead of refusing it");
   c->add_option("--size", a->size, "texture, displacement and normal maps are SIZE x SIZE")->capture_default_str();
   c->add_option("--render-size", a->renderSize, "renders are N x N pixels")->capture_default_str();
   c->add_option("--out-dir", a->outDir, "output folder")->required();

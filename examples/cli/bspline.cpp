@@ -17,10 +17,10 @@ namespace morphage_cli {
 namespace {
 
 void run(const std::string& points, const std::string& size, int levels, int order, const std::string& out) {
-  if (order != 3) throw morphage::InvalidArgument("--order " + std::to_string(order) + ": only cubic (3) is implemented");
+  if (order != 3) throw morphage_cli::OptionError("--order " + std::to_string(order) + ": only cubic (3) is implemented");
   const auto sz = parseSize(size, 2, "--size");
-  if (levels < 1 || levels > 30) throw morphage::InvalidArgument("--levels must be in 1..30, got " + std::to_string(levels));
-  morphage::AtomicFileSet::checkWritable(out);
+  if (levels < 1 || levels > 30) throw morphage_cli::OptionError("--levels must be in 1..30, got " + std::to_string(levels));
+  morphage::OutputSet::checkWritable(out);
   {
     // Output grid (double), the finest control lattice (spans0 * 2^(levels-1) + 3 per side,
     // numerator, denominator and the sum of levels) and the points.

@@ -38,7 +38,7 @@ Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cameraRea
 }
 
 void runProject(const CameraArgs& a) {
-  morphage::AtomicFileSet::checkWritable(a.out);
+  morphage::OutputSet::checkWritable(a.out);
   const auto cams = morphage::readCamerasJson(a.cameras);
   const morphage::CameraModel& cam = morphage::selectCamera(cams, a.camera, a.cameras);
   const auto X = cameraReadRows(a.input, 3, "world points (x, y, z)");
@@ -47,7 +47,7 @@ void runProject(const CameraArgs& a) {
   std::size_t outside = 0;
   for (Eigen::Index i = 0; i < uv.rows(); ++i)
     if (std::isfinite(uv(i, 0)) && !cam.inImage(uv.row(i).transpose())) ++outside;
-  morphage::AtomicFileSet files;
+  morphage::OutputSet files;
   files.addBytes(a.out, morphage::encodeNpy(uv.data(), {std::size_t(uv.rows()), 2}));
   files.commit();
   if (behind > 0)
@@ -60,13 +60,13 @@ void runProject(const CameraArgs& a) {
 }
 
 void runRays(const CameraArgs& a) {
-  morphage::AtomicFileSet::checkWritable(a.out);
+  morphage::OutputSet::checkWritable(a.out);
   const auto cams = morphage::readCamerasJson(a.cameras);
   const morphage::CameraModel& cam = morphage::selectCamera(cams, a.camera, a.cameras);
   const auto P = cameraReadRows(a.input, 2, "pixels (x, y)");
   std::size_t bad = 0;
   const auto R = cam.rays(P, &bad);
-  morphage::AtomicFileSet files;
+  morphage::OutputSet files;
   files.addBytes(a.out, morphage::encodeNpy(R.data(), {std::size_t(R.rows()), 6}));
   files.commit();
   if (bad > 0)

@@ -1,19 +1,25 @@
-// Helpers every subcommand shares: option parsing, files and folders (std::filesystem), and the
-// CLI's own JSON files (reports, model metadata) through nlohmann::json. Library formats (meshes,
-// NPY, landmarks, curves, wrinkle models) are read and written by the library's headers.
+// Helpers every subcommand shares: option parsing, files and folders (std::filesystem), and
+// building the CLI's reports with the library's JSON (io/json.hpp). Library formats (meshes, NPY,
+// landmarks, curves, wrinkle models) are read and written by the library's headers.
 #pragma once
 
 #include <morphage/core/atomic_file.hpp>
 #include <morphage/core/error.hpp>
 #include <morphage/core/memory_budget.hpp>
 
-#include <nlohmann/json.hpp>
+#include <CLI/CLI.hpp>
+
+#include <morphage/io/json.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cctype>
+#include <initializer_list>
+#include <limits>
+#include <type_traits>
+#include <utility>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -21,6 +27,13 @@
 #include <vector>
 
 namespace morphage_cli {
+
+/// A missing, malformed or out-of-range option value: a bad command line, exit 2 (as CLI11's
+/// own errors). Errors in the files the options name stay morphage::Error, exit 1.
+class OptionError : public CLI::ValidationError {
+public:
+  explicit OptionError(const std::string& message) : CLI::ValidationError(message) {}
+};
 
 /// Parses "WxH" (parts = 2) or "WxHxA" (parts = 3) with positive integers; `flag` names the option.
 inline std::vector<int> parseSize(const std::string& s, std::size_t parts, const std::string& flag) {
@@ -34,12 +47,12 @@ inline std::vector<int> parseSize(const std::string& s, std::size_t parts, const
       if (used != tok.size() || v < 1) throw std::invalid_argument(tok);
       out.push_back(v);
     } catch (const std::exception&) {
-      throw morphage::InvalidArgument(flag + ": '" + s + "' is not a size (expected " +
+      throw morphage_cli::OptionError(flag + ": '" + s + "' is not a size (expected " +
                                       (parts == 3 ? "WxHxA" : "WxH") + " with positive integers)");
     }
   }
   if (out.size() != parts)
-    throw morphage::InvalidArgument(flag + ": '" + s + "' has " + std::to_string(out.size()) + " parts, expected " +
+    throw morphage_cli::OptionError(flag + ": '" + s + "' has " + std::to_string(out.size()) + " parts, expected " +
                                     std::to_string(parts));
   return out;
 }
@@ -61,7 +74,7 @@ inline std::vector<double> parseNumbers(const std::string& s, char sep, const st
     char* end = nullptr;
     const double v = std::strtod(tok.c_str(), &end);
     if (tok.empty() || end != tok.c_str() + tok.size() || !std::isfinite(v))
-      throw morphage::InvalidArgument(flag + ": '" + tok + "' is not a number (expected " + expected + ")");
+      throw morphage_cli::OptionError(flag + ": '" + tok + "' is not a number (expected " + expected + ")");
     out.push_back(v);
     if (at == std::string::npos) break;
     pos = at + 1;
@@ -82,7 +95,7 @@ inline std::uint64_t parseMemorySize(const std::string& s) {
   else if (unit == "T" || unit == "TiB") mult = 1024.0 * 1024 * 1024 * 1024;
   else mult = -1;
   if (end == s.c_str() || mult < 0 || !(v > 0) || v * mult > 1.8e19)
-    throw morphage::InvalidArgument("--max-memory: '" + s + "' is not a size (expected e.g. 512M, 4G or bytes)");
+    throw morphage_cli::OptionError("--max-memory: '" + s + "' is not a size (expected e.g. 512M, 4G or bytes)");
   return std::uint64_t(v * mult);
 }
 
@@ -101,28 +114,41 @@ inline bool isDirectory(const std::string& path) {
   return std::filesystem::is_directory(path, ec);
 }
 
-/// Creates `dir` (and its parents) unless it is a folder already; IOError with the OS reason.
-inline void makeDirectory(const std::string& dir) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(dir, ec)) return;
-  if (std::filesystem::exists(dir, ec)) throw morphage::IOError(dir, "exists and is not a directory");
-  if (!std::filesystem::create_directories(dir, ec) && !std::filesystem::is_directory(dir))
-    throw morphage::IOError(dir, "cannot create directory: " + ec.message());
+using Json = morphage::JsonValue;
+
+/// A JSON number; null for NaN and infinity, which JSON cannot hold (a report says "unknown").
+inline Json jsonNumber(double v) { return std::isfinite(v) ? Json(v) : Json(); }
+
+namespace detail {
+template <class T>
+Json jsonItem(const T& v) {
+  if constexpr (std::is_floating_point_v<T>) return jsonNumber(double(v));
+  else return Json(v);
+}
+}  // namespace detail
+
+/// An unsigned integer (a seed): exact, as a decimal string above INT64_MAX.
+inline Json jsonUnsigned(std::uint64_t v) {
+  return v <= std::uint64_t(std::numeric_limits<std::int64_t>::max()) ? Json(v) : Json(std::to_string(v));
 }
 
-/// Reads a JSON file; syntax errors become ParseError with the byte offset.
-inline nlohmann::json readJsonFile(const std::string& path) {
-  try {
-    return nlohmann::json::parse(morphage::readFileBytes(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw morphage::ParseError(path, -1, std::int64_t(e.byte), std::string("invalid JSON: ") + e.what());
-  }
+/// A JSON array of the values of a container (numbers, strings, booleans or Json values).
+template <class Range>
+Json jsonArray(const Range& values) {
+  Json a = Json::array();
+  for (const auto& v : values) a.push_back(detail::jsonItem(v));
+  return a;
+}
+inline Json jsonArray(std::initializer_list<double> values) { return jsonArray(std::vector<double>(values)); }
+
+/// A JSON object from {"key", value} pairs, in order.
+inline Json jsonObject(std::initializer_list<std::pair<std::string, Json>> members) {
+  Json o = Json::object();
+  for (const auto& m : members) o.set(m.first, m.second);
+  return o;
 }
 
-/// Writes a JSON file atomically, indented by two spaces.
-inline void writeJsonFile(const std::string& path, const nlohmann::json& j) {
-  const std::string text = j.dump(2);
-  morphage::writeAtomically(path, [&](std::ostream& o) { o << text << "\n"; });
-}
+/// The report text: indented by two spaces, with a final newline.
+inline std::string jsonText(const Json& j) { return morphage::toJson(j, 2) + "\n"; }
 
 }  // namespace morphage_cli

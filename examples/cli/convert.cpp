@@ -6,6 +6,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "common.hpp"
 
 namespace {
 
@@ -29,7 +30,7 @@ void setupConvert(CLI::App& app) {
   cmd->callback([a] {
     const auto outFormat = morphage::meshFormatFromPath(a->out);  // reject a bad OUT before reading
     if ((a->binary || a->ascii || a->bigEndian) && outFormat != morphage::MeshFormat::PLY)
-      throw morphage::InvalidArgument("convert: --binary/--ascii/--big-endian apply only to .ply output");
+      throw morphage_cli::OptionError("convert: --binary/--ascii/--big-endian apply only to .ply output");
     const auto m = morphage::readMesh<double>(a->in);
     morphage::MeshWriteOptions o;
     o.plyFormat = a->ascii ? morphage::PlyFormat::Ascii

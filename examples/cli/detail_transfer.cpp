@@ -25,17 +25,19 @@ namespace {
 
 void detailRun(const std::string& source, const std::string& target, double sigma, const std::string& out) {
   const std::string oext = lowerExtension(out);
-  if (oext != ".png" && oext != ".npy") throw morphage::InvalidArgument("--out must end in .png or .npy, got " + out);
-  morphage::AtomicFileSet::checkWritable(out);
+  if (oext != ".png" && oext != ".npy") throw morphage_cli::OptionError("--out must end in .png or .npy, got " + out);
+  morphage::OutputSet::checkWritable(out);
   if (!(std::isfinite(sigma) && sigma > 0 && sigma <= 10000))
-    throw morphage::InvalidArgument("--sigma must be in (0, 10000] pixels, got " + std::to_string(sigma));
+    throw morphage_cli::OptionError("--sigma must be in (0, 10000] pixels, got " + std::to_string(sigma));
+  // From the headers, before anything is decoded: both inputs, the blurred copies and the result.
+  const FloatImageFileSize sa = floatImageFileSize(source), sb = floatImageFileSize(target);
+  requireMemory(sa.readBytes + sb.readBytes + 4.0 * 4.0 * sb.samples, "detail-transfer");
   const FloatImageFile a = readFloatImageFile(source);
   const FloatImageFile b = readFloatImageFile(target);
-  requireMemory(4.0 * 4.0 * double(b.image.size()), "detail-transfer");
   const auto t0 = std::chrono::steady_clock::now();
   const morphage::Image<float> c = morphage::detailTransfer(a.image, b.image, sigma);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  morphage::AtomicFileSet files;
+  morphage::OutputSet files;
   files.addBytes(out, encodeFloatImageFile(out, c, b.sixteen, b.npy2d));
   files.commit();
   std::fprintf(stderr, "detail-transfer: %zux%zux%zu, sigma %g, %.3f s\n", c.width(), c.height(), c.channels(), sigma, secs);

@@ -6,9 +6,10 @@
 // set attributes (target VALUE) and kept ones (target Phi_i(alpha_org)); others are free.
 #include <morphage/fitting/attribute_fitter.hpp>
 #include <morphage/io/npy.hpp>
+#include <morphage/model/io/pca_model_dir.hpp>
 #include <morphage/learn/libsvm_format.hpp>
 
-#include <nlohmann/json.hpp>
+#include <morphage/io/json.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -49,17 +50,16 @@ std::vector<std::string> splitCommas(const std::vector<std::string>& items) {
 std::pair<std::string, std::string> splitEq(const std::string& s, const std::string& flag) {
   const std::size_t e = s.find('=');
   if (e == std::string::npos || e == 0 || e + 1 == s.size())
-    throw morphage::InvalidArgument(flag + ": expected NAME=VALUE, got '" + s + "'");
+    throw morphage_cli::OptionError(flag + ": expected NAME=VALUE, got '" + s + "'");
   return {s.substr(0, e), s.substr(e + 1)};
 }
 
 void runFit(const FitOptions& o) {
-  morphage::AtomicFileSet::checkWritable(o.out);
-  if (!o.report.empty()) morphage::AtomicFileSet::checkWritable(o.report);
+  morphage::OutputSet::checkWritable(o.out);
+  if (!o.report.empty()) morphage::OutputSet::checkWritable(o.report);
   if (!isDirectory(o.model))
     throw morphage::IOError(o.model, "--model must be a folder with mean.npy, basis.npy, stddev.npy (morphage pca build)");
-  const Eigen::VectorXd stddev = morphage::readNpyVector<double>(o.model + "/stddev.npy");
-  const Eigen::Index k = stddev.size();
+  const Eigen::Index k = morphage::loadPCAModelDir(o.model).numComponents();
   morphage::AttributeFitter fitter(k);
   fitter.setIdentityWeight(o.identity);
   fitter.setPriorWeight(o.prior);
@@ -67,22 +67,22 @@ void runFit(const FitOptions& o) {
     const auto kv = splitEq(item, "--svr");
     fitter.addAttribute(kv.first, morphage::readLibsvmModel<double>(kv.second));
   }
-  if (fitter.attributeNames().empty()) throw morphage::InvalidArgument("--svr: no attribute models given");
+  if (fitter.attributeNames().empty()) throw morphage_cli::OptionError("--svr: no attribute models given");
   std::set<std::string> seen;
   for (const auto& item : splitCommas(o.set)) {
     const auto kv = splitEq(item, "--set");
     char* end = nullptr;
     const double v = std::strtod(kv.second.c_str(), &end);
     if (end != kv.second.c_str() + kv.second.size() || !std::isfinite(v))
-      throw morphage::InvalidArgument("--set: '" + kv.second + "' is not a number (for " + kv.first + ")");
-    if (!seen.insert(kv.first).second) throw morphage::InvalidArgument("--set/--keep: '" + kv.first + "' given twice");
+      throw morphage_cli::OptionError("--set: '" + kv.second + "' is not a number (for " + kv.first + ")");
+    if (!seen.insert(kv.first).second) throw morphage_cli::OptionError("--set/--keep: '" + kv.first + "' given twice");
     fitter.setTarget(kv.first, v);
   }
   for (const auto& name : splitCommas(o.keep)) {
-    if (!seen.insert(name).second) throw morphage::InvalidArgument("--set/--keep: '" + name + "' given twice");
+    if (!seen.insert(name).second) throw morphage_cli::OptionError("--set/--keep: '" + name + "' given twice");
     fitter.keep(name);
   }
-  if (seen.empty()) throw morphage::InvalidArgument("--set: no attribute targets given");
+  if (seen.empty()) throw morphage_cli::OptionError("--set: no attribute targets given");
 
   const auto C = morphage::readNpyMatrix<double>(o.coeffs);
   const morphage::NpyArray head = morphage::readNpy(o.coeffs);
@@ -93,7 +93,7 @@ void runFit(const FitOptions& o) {
     throw morphage::InvalidArgument(o.coeffs + ": coefficient vectors have " + std::to_string(A.cols()) +
                                     " entries, the model in " + o.model + " has " + std::to_string(k) + " components");
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> out(A.rows(), A.cols());
-  nlohmann::json rep = nlohmann::json::array();
+  Json rep = Json::array();
   morphage_cli::ProgressBar bar("fit-attributes", !o.quiet && A.rows() > 1);
   for (Eigen::Index r = 0; r < A.rows(); ++r) {
     const Eigen::VectorXd a0 = A.row(r).transpose();
@@ -102,7 +102,7 @@ void runFit(const FitOptions& o) {
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     out.row(r) = res.alpha.transpose();
     const auto before = fitter.predict(a0);
-    nlohmann::json j;
+    Json j;
     j["energy"] = res.report.energy;
     j["initial_energy"] = res.report.initialEnergy;
     j["iterations"] = res.report.iterations;
@@ -127,10 +127,10 @@ void runFit(const FitOptions& o) {
     bar.draw(morphage::Progress{"fit", std::size_t(r + 1), std::size_t(A.rows())});
   }
   bar.finish();
-  morphage::AtomicFileSet outputs;  // coefficients and report as a unit
+  morphage::OutputSet outputs;  // coefficients and report as a unit
   if (oneD) outputs.addBytes(o.out, morphage::encodeNpy(out.data(), {std::size_t(k)}));
   else outputs.addBytes(o.out, morphage::encodeNpy(out.data(), {std::size_t(out.rows()), std::size_t(out.cols())}));
-  if (!o.report.empty()) outputs.addBytes(o.report, (oneD ? rep[0] : rep).dump(2) + "\n");
+  if (!o.report.empty()) outputs.addBytes(o.report, jsonText(oneD ? rep[0] : rep));
   outputs.commit();
 }
 

@@ -3,13 +3,14 @@
 #include <morphage/io/npy.hpp>
 #include <morphage/registration/eyeball_fit.hpp>
 
-#include <nlohmann/json.hpp>
+#include <morphage/io/json.hpp>
 
 #include <cmath>
 #include <cstdio>
 #include <string>
 
 #include "command.hpp"
+#include "common.hpp"
 
 namespace morphage_cli {
 namespace {
@@ -21,22 +22,22 @@ void run(const std::string& pointsPath, double radius, double weight, const std:
   morphage::SphereFitOptions o;
   o.targetRadius = radius;
   o.weight = weight;
-  if (weight > 0 && !(radius > 0)) throw morphage::InvalidArgument("--weight > 0 needs a positive --radius");
+  if (weight > 0 && !(radius > 0)) throw morphage_cli::OptionError("--weight > 0 needs a positive --radius");
   if (radius != 0 && !(weight > 0))
-    throw morphage::InvalidArgument("--radius " + std::to_string(radius) +
+    throw morphage_cli::OptionError("--radius " + std::to_string(radius) +
                                     " has no effect without a prior weight: give --weight > 0 as well");
   if (!std::isfinite(radius) || !std::isfinite(weight) || radius < 0 || weight < 0)
-    throw morphage::InvalidArgument("--radius and --weight must be finite and >= 0");
+    throw morphage_cli::OptionError("--radius and --weight must be finite and >= 0");
   const morphage::SphereFit f = morphage::fitSphere(P, o);
-  nlohmann::json j;
-  j["center"] = {f.center.x(), f.center.y(), f.center.z()};
+  Json j;
+  j["center"] = jsonArray({f.center.x(), f.center.y(), f.center.z()});
   j["radius"] = f.radius;
   j["iterations"] = f.iterations;
   j["residual"] = f.residual;
   j["rms_distance"] = f.rmsDistance;
   j["converged"] = f.converged;
   j["points"] = P.rows();
-  morphage::writeAtomically(out, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+  morphage::writeAtomically(out, [&](std::ostream& os) { os << morphage::toJson(j, 2) << "\n"; });
   std::fprintf(stderr, "fit-sphere: %ld points, centre (%.6g, %.6g, %.6g), radius %.6g, %d iterations\n", long(P.rows()),
                f.center.x(), f.center.y(), f.center.z(), f.radius, f.iterations);
 }

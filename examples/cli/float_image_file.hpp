@@ -25,6 +25,26 @@ struct FloatImageFile {
   bool npy2d = false;    // an H x W .npy
 };
 
+/// The samples (width x height x channels) of `path` and the bytes reading it allocates (the
+/// decoded or raw samples and the float copies), from its header alone: for --max-memory before
+/// anything is decoded.
+struct FloatImageFileSize {
+  double samples = 0, readBytes = 0;
+};
+inline FloatImageFileSize floatImageFileSize(const std::string& path) {
+  FloatImageFileSize r;
+  if (lowerExtension(path) == ".npy") {
+    const morphage::NpyHeader h = morphage::readNpyHeader(path);
+    r.samples = double(h.numElements);
+    r.readBytes = r.samples * (double(morphage::npyTypeSize(h.type)) + 8.0);
+    return r;
+  }
+  const morphage::ImageInfo info = morphage::readImageInfo(path);
+  r.samples = double(info.width) * double(info.height) * double(info.channels);
+  r.readBytes = r.samples * ((info.bitDepth == 16 ? 2.0 : 1.0) + 4.0);
+  return r;
+}
+
 inline FloatImageFile readFloatImageFile(const std::string& path) {
   FloatImageFile r;
   const std::string ext = lowerExtension(path);

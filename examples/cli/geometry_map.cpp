@@ -52,7 +52,7 @@ void runGeometryMap(const GeometryMapArgs& a) {
     H = s[1];
   }
   if (W > 16384 || H > 16384)
-    throw morphage::InvalidArgument("--size: at most 16384 texels a side, got " + std::to_string(W) + "x" + std::to_string(H));
+    throw morphage_cli::OptionError("--size: at most 16384 texels a side, got " + std::to_string(W) + "x" + std::to_string(H));
   requireMemory(double(W) * double(H) * (a.fdNormals ? 64.0 : 44.0), "geometry-map " + a.size);
   if (morphage_cli::isDirectory(a.outDir) == false) {
     const std::string parent = std::filesystem::path(a.outDir).lexically_normal().parent_path().string();
@@ -73,8 +73,9 @@ void runGeometryMap(const GeometryMapArgs& a) {
   if (g.coveredTexels == 0)
     throw morphage::InvalidArgument(a.mesh + ": no texel centre is covered by a triangle at " + std::to_string(W) + "x" +
                                     std::to_string(H) + " (are the UVs inside [0, 1]^2?)");
-  morphage::writeDirectoryAtomically(a.outDir, [&](const std::string& dir) {
-    morphage::AtomicFileSet files;
+  {
+    const std::string& dir = a.outDir;
+    morphage::OutputSet files;
     files.addBytes(dir + "/positions.npy", geometryMapSave(g.positions));
     files.addBytes(dir + "/normals.npy", geometryMapSave(g.normals));
     files.addBytes(dir + "/triangle_ids.npy",
@@ -90,7 +91,7 @@ void runGeometryMap(const GeometryMapArgs& a) {
         files.addBytes(dir + "/normals_fd.png", morphage::encodePNG(geometryMapNormalPreview(fd.values, fd.mask).view()));
     }
     files.commit();
-  });
+  }
   std::fprintf(stderr, "geometry-map: %s at %dx%d: %zu of %zu texels covered (%.1f%%)%s -> %s\n", a.mesh.c_str(), W, H,
                g.coveredTexels, std::size_t(W) * std::size_t(H), 100.0 * double(g.coveredTexels) / (double(W) * H),
                g.overlappingTexels ? (", " + std::to_string(g.overlappingTexels) + " covered twice (overlapping UVs)").c_str()

@@ -3,13 +3,15 @@
 #include <morphage/io/image_io.hpp>
 #include <morphage/io/mesh_io.hpp>
 #include <morphage/io/npy.hpp>
+#include <morphage/model/io/eos_model.hpp>
+#include <morphage/model/io/pca_model_dir.hpp>
 #include <morphage/model/pca_model.hpp>
 #include <morphage/wrinkle/io/wrinkle_model_io.hpp>
 #if MORPHAGE_HAVE_HDF5
 #include <morphage/model/io/statismo_hdf5.hpp>
 #endif
 
-#include <nlohmann/json.hpp>
+#include <morphage/io/json.hpp>
 
 #include <cstdio>
 #include <filesystem>
@@ -24,7 +26,7 @@ namespace {
 
 using namespace morphage_cli;  // common.hpp helpers
 
-enum class Kind { Mesh, Npy, Image, Statismo, ModelDir };
+enum class Kind { Mesh, Npy, Image, Statismo, ModelDir, Eos };
 
 Kind detectKind(const std::string& path) {
   if (isDirectory(path)) {
@@ -37,6 +39,7 @@ Kind detectKind(const std::string& path) {
   if (ext == ".npy") return Kind::Npy;
   if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") return Kind::Image;
   if (ext == ".h5" || ext == ".hdf5" || ext == ".hdf") return Kind::Statismo;
+  if (ext == ".bin") return Kind::Eos;  // eos / Surrey model (cereal binary)
   // Unknown extension: look at the first bytes.
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw morphage::IOError(path, "cannot open for reading");
@@ -67,7 +70,7 @@ void infoMesh(const std::string& path, bool json) {
     hi = m.vertices.colwise().maxCoeff();
   }
   if (json) {
-    nlohmann::json j;
+    Json j;
     j["file"] = path;
     j["kind"] = "mesh";
     j["format"] = ext;
@@ -77,9 +80,9 @@ void infoMesh(const std::string& path, bool json) {
     j["normals"] = m.hasNormals();
     j["colors"] = m.hasColors();
     j["texture"] = m.textureFile;
-    j["bbox_min"] = {lo(0), lo(1), lo(2)};
-    j["bbox_max"] = {hi(0), hi(1), hi(2)};
-    std::cout << j.dump(2) << "\n";
+    j["bbox_min"] = jsonArray({lo(0), lo(1), lo(2)});
+    j["bbox_max"] = jsonArray({hi(0), hi(1), hi(2)});
+    std::cout << morphage::toJson(j, 2) << "\n";
     return;
   }
   std::cout << "file: " << path << "\n"
@@ -100,14 +103,14 @@ void infoMesh(const std::string& path, bool json) {
 void infoNpy(const std::string& path, bool json) {
   const auto a = morphage::readNpy(path);
   if (json) {
-    nlohmann::json j;
+    Json j;
     j["file"] = path;
     j["kind"] = "npy";
     j["dtype"] = morphage::npyTypeName(a.type);
-    j["shape"] = a.shape;
+    j["shape"] = jsonArray(a.shape);
     j["order"] = a.fortranOrder ? "F" : "C";
     j["elements"] = a.numElements();
-    std::cout << j.dump(2) << "\n";
+    std::cout << morphage::toJson(j, 2) << "\n";
     return;
   }
   std::cout << "file: " << path << "\n"
@@ -124,7 +127,7 @@ void infoImage(const std::string& path, bool json) {
   if (info.bitDepth == 16) (void)morphage::readImage16(path);
   else (void)morphage::readImage(path);
   if (json) {
-    nlohmann::json j;
+    Json j;
     j["file"] = path;
     j["kind"] = "image";
     j["format"] = info.format;
@@ -132,7 +135,7 @@ void infoImage(const std::string& path, bool json) {
     j["height"] = info.height;
     j["channels"] = info.channels;
     j["bit_depth"] = info.bitDepth;
-    std::cout << j.dump(2) << "\n";
+    std::cout << morphage::toJson(j, 2) << "\n";
     return;
   }
   std::cout << "file: " << path << "\n"
@@ -145,8 +148,8 @@ void infoImage(const std::string& path, bool json) {
 }
 
 /// Components, dimension and variance of a PCA model (statismo group or model directory).
-nlohmann::json modelSummary(const morphage::PCAModel<double>& m) {
-  nlohmann::json j;
+Json modelSummary(const morphage::PCAModel<double>& m) {
+  Json j;
   j["dimension"] = m.dimension();
   j["components"] = m.numComponents();
   j["noise_variance"] = double(m.noiseVariance());
@@ -156,29 +159,29 @@ nlohmann::json modelSummary(const morphage::PCAModel<double>& m) {
   return j;
 }
 
-void printJsonOrLines(const nlohmann::json& j, bool json) {
+void printJsonOrLines(const Json& j, bool json) {
   if (json) {
-    std::cout << j.dump(2) << "\n";
+    std::cout << morphage::toJson(j, 2) << "\n";
     return;
   }
-  for (auto it = j.begin(); it != j.end(); ++it)
-    std::cout << it.key() << ": " << (it->is_string() ? it->get<std::string>() : it->dump()) << "\n";
+  for (const auto& kv : j.asObject())
+    std::cout << kv.first << ": " << (kv.second.isString() ? kv.second.asString() : morphage::toJson(kv.second, -1)) << "\n";
 }
 
 void infoStatismo(const std::string& path, bool json) {
 #if MORPHAGE_HAVE_HDF5
-  nlohmann::json j;
+  Json j;
   j["file"] = path;
   j["kind"] = "statismo";
-  nlohmann::json models = nlohmann::json::object();
+  Json models = Json::object();
   for (const auto& g : morphage::statismoGroups(path)) {
     const auto sm = morphage::readStatismoModel<double>(path, g);
-    nlohmann::json mj = modelSummary(sm.model);
+    Json mj = modelSummary(sm.model);
     mj["points"] = sm.points.rows();
     mj["triangles"] = sm.cells.rows();
     models[g.empty() ? "/" : g] = mj;
   }
-  if (models.empty()) throw morphage::ParseError(path, -1, -1, "an HDF5 file without a statismo model");
+  if (models.size() == 0) throw morphage::ParseError(path, -1, -1, "an HDF5 file without a statismo model");
   j["models"] = models;
   printJsonOrLines(j, json);
 #else
@@ -188,26 +191,40 @@ void infoStatismo(const std::string& path, bool json) {
 }
 
 void infoModelDir(const std::string& path, bool json) {
-  nlohmann::json j;
+  Json j;
   j["file"] = path;
   if (std::filesystem::exists(path + "/meta.json")) {
     const auto m = morphage::loadWrinkleModel(path);
     j["kind"] = "wrinkle model";
-    j["size"] = {m.occurrence.width(), m.occurrence.height(), m.occurrence.angles()};
+    j["size"] = jsonArray(std::vector<std::size_t>{std::size_t(m.occurrence.width()), std::size_t(m.occurrence.height()),
+                                                   std::size_t(m.occurrence.angles())});
     j["sigma_s"] = m.occurrence.sigmaS();
     j["sigma_phi"] = m.occurrence.sigmaPhi();
-    j["regions"] = m.maps.regionNames;
-    j["count_mean_at_40_60_80"] = {m.count.mean(40), m.count.mean(60), m.count.mean(80)};
+    j["regions"] = jsonArray(m.maps.regionNames);
+    j["count_mean_at_40_60_80"] = jsonArray({m.count.mean(40), m.count.mean(60), m.count.mean(80)});
   } else {
-    const auto mean = morphage::readNpyVector<double>(path + "/mean.npy");
-    const auto basis = morphage::readNpyMatrix<double>(path + "/basis.npy");
-    const auto sd = morphage::readNpyVector<double>(path + "/stddev.npy");
-    if (basis.rows() != mean.size() || basis.cols() != sd.size())
-      throw morphage::ParseError(path, -1, -1, "mean.npy, basis.npy and stddev.npy disagree in size");
-    const morphage::PCAModel<double> m(mean, basis, sd);
+    const morphage::PCAModel<double> m = morphage::loadPCAModelDir(path);
     j["kind"] = "pca model";
-    for (auto& [k, v] : modelSummary(m).items()) j[k] = v;
+    for (const auto& kv : modelSummary(m).asObject()) j[kv.first] = kv.second;
   }
+  printJsonOrLines(j, json);
+}
+
+/// An eos model file: its parts, without importing it (morphage model import converts it).
+void infoEos(const std::string& path, bool json) {
+  const morphage::EosModel m = morphage::readEosModel(path);
+  Json j;
+  j["file"] = path;
+  j["kind"] = "eos model";
+  j["version"] = m.version;
+  j["vertices"] = m.shape.dimension() / 3;
+  j["triangles"] = m.triangles.rows();
+  j["shape"] = modelSummary(m.shape);
+  if (m.color) j["color"] = modelSummary(*m.color);
+  if (m.expression) j["expression"] = modelSummary(*m.expression);
+  if (m.blendshapes) j["blendshapes"] = jsonArray(m.blendshapes->names);
+  j["texture_coordinates"] = m.textureCoordinates.rows();
+  j["landmarks"] = m.landmarks.size();
   printJsonOrLines(j, json);
 }
 
@@ -224,6 +241,7 @@ void setupInfo(CLI::App& app) {
       case Kind::Image: infoImage(*file, *json); break;
       case Kind::Statismo: infoStatismo(*file, *json); break;
       case Kind::ModelDir: infoModelDir(*file, *json); break;
+      case Kind::Eos: infoEos(*file, *json); break;
     }
   });
 }

@@ -2,12 +2,17 @@
 // (command.hpp); this file only parses, dispatches and turns errors into exit codes:
 //   0 success (and --help, --version)   1 bad input, bad file or failed computation (the message
 //   says which)   2 bad command line (unknown command or option, missing or out-of-range value)
-//   3 internal error (a bug: please report it)   130 cancelled (Ctrl-C through the progress bar)
+//   3 internal error (a bug: please report it)   130 cancelled (Ctrl-C; 128 + N for signal N)
+// A signal removes whatever the interrupted run had staged or created (core/output_set.hpp)
+// before the process exits, so nothing of the run remains.
 #include <morphage/config.hpp>
 #include <morphage/core/error.hpp>
+#include <morphage/core/output_set.hpp>
 
+#include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <new>
@@ -20,6 +25,30 @@
 
 #include "command.hpp"
 #include "common.hpp"
+#include "input_output_guard.hpp"
+
+namespace {
+
+int cancelMessageFd = 2;  // stderr, or the saved one under --quiet
+
+extern "C" void onCancelSignal(int sig) {
+  if (!morphage::removeOutputDebrisFromSignalHandler(sig)) return;  // outputs being renamed: let them finish
+  static const char msg[] = "\nmorphage: cancelled; nothing of this run was kept\n";
+  const ssize_t ignored = ::write(cancelMessageFd, msg, sizeof msg - 1);
+  (void)ignored;
+  ::_exit(sig == SIGINT ? 130 : 128 + sig);
+}
+
+void installCancelHandlers() {
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof sa);
+  sa.sa_handler = onCancelSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &sa, nullptr);
+}
+
+}  // namespace
 
 #if defined(MORPHAGE_USE_BLAS) && defined(__GNUC__)
 // OpenBLAS (pthreads build) starts its worker threads when it loads, and they spin-yield for about
@@ -40,6 +69,7 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
 #endif
+  installCancelHandlers();
   CLI::App app{"morphage: statistical 3D face modeling and aging simulation"};
   app.set_version_flag("--version", std::string("morphage ") + morphage::versionString());
   app.require_subcommand(1);
@@ -53,9 +83,11 @@ int main(int argc, char** argv) {
   int savedStderr = -1;
   app.parse_complete_callback([&] {
     if (!maxMemory.empty()) morphage_cli::memoryBudget() = morphage_cli::parseMemorySize(maxMemory);
+    morphage_cli::refuseOutputsOverInputs(app);  // before anything is read or written
     if (!quiet) return;
     std::fflush(stderr);
     savedStderr = ::dup(2);
+    cancelMessageFd = savedStderr;
     const int null = ::open("/dev/null", O_WRONLY);
     if (null >= 0) {
       ::dup2(null, 2);
@@ -66,6 +98,7 @@ int main(int argc, char** argv) {
     if (savedStderr >= 0) {
       std::fflush(stderr);
       ::dup2(savedStderr, 2);
+      cancelMessageFd = 2;
       ::close(savedStderr);
       savedStderr = -1;
     }
@@ -98,6 +131,12 @@ int main(int argc, char** argv) {
     restoreStderr();
     std::cerr << "\nmorphage: error: " << e.what() << "\n";
     return 1;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the system refuses (a symlink loop, a name too long, a path under a regular file):
+    // bad input, named.
+    restoreStderr();
+    std::cerr << "\nmorphage: error: " << e.path1().string() << ": " << e.code().message() << "\n";
+    return 1;
   } catch (const std::bad_alloc&) {
     restoreStderr();
     std::cerr << "\nmorphage: error: out of memory: the input or options ask for more memory than this machine has\n";
@@ -108,5 +147,7 @@ int main(int argc, char** argv) {
     return 3;
   }
   restoreStderr();
+  if (morphage::outputSignalDeferred() != 0)
+    std::cerr << "morphage: interrupted while the outputs were renamed into place; they are complete\n";
   return 0;
 }

@@ -25,20 +25,21 @@ struct StackArgs {
 };
 
 void runStack(const StackArgs& a) {
-  if (a.meshes.size() < 1) throw morphage::InvalidArgument("mesh stack: give at least one mesh with --meshes");
+  if (a.meshes.size() < 1) throw morphage_cli::OptionError("mesh stack: give at least one mesh with --meshes");
   if (a.align != "none" && a.align != "procrustes")
-    throw morphage::InvalidArgument("mesh stack: --align must be none or procrustes, got '" + a.align + "'");
+    throw morphage_cli::OptionError("mesh stack: --align must be none or procrustes, got '" + a.align + "'");
   if (a.align == "procrustes" && a.meshes.size() < 2)
-    throw morphage::InvalidArgument("mesh stack: --align procrustes needs at least 2 meshes");
-  morphage::AtomicFileSet outputs;  // checked now, written at the end
-  morphage::AtomicFileSet::checkWritable(a.out);
-  if (!a.outColors.empty()) morphage::AtomicFileSet::checkWritable(a.outColors);
+    throw morphage_cli::OptionError("mesh stack: --align procrustes needs at least 2 meshes");
+  morphage::OutputSet outputs;  // checked now, written at the end
+  morphage::OutputSet::checkWritable(a.out);
+  if (!a.outColors.empty()) morphage::OutputSet::checkWritable(a.outColors);
 
   std::vector<morphage::PointMatrix<double>> shapes;
   std::vector<morphage::PointMatrix<double>> colors;
   morphage::TriangleMatrix faces0;
   for (std::size_t k = 0; k < a.meshes.size(); ++k) {
     const auto m = morphage::readMesh<double>(a.meshes[k]);
+    if (m.numVertices() == 0) throw morphage::InvalidArgument(a.meshes[k] + ": the mesh has no vertices; nothing to stack");
     if (k == 0) {
       faces0 = m.faces;
     } else {

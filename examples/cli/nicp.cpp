@@ -5,7 +5,7 @@
 #include <morphage/registration/io/landmark_file.hpp>
 #include <morphage/registration/non_rigid_icp.hpp>
 
-#include <nlohmann/json.hpp>
+#include <morphage/io/json.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -32,29 +32,29 @@ std::vector<double> parseStiffness(const std::string& s) {
       if (used != item.size()) throw std::invalid_argument(item);
       v.push_back(x);
     } catch (const std::exception&) {
-      throw morphage::InvalidArgument("--stiffness: '" + item + "' is not a number (expected e.g. 50,20,5,2)");
+      throw morphage_cli::OptionError("--stiffness: '" + item + "' is not a number (expected e.g. 50,20,5,2)");
     }
   }
-  if (v.empty()) throw morphage::InvalidArgument("--stiffness: empty list");
+  if (v.empty()) throw morphage_cli::OptionError("--stiffness: empty list");
   return v;
 }
 
 void run(const std::string& templPath, const std::string& targetPath, const std::string& outPath,
          const std::string& landmarksPath, const std::string& stiffness, const std::string& reportPath, bool quiet, bool strict,
          morphage::NonRigidICPOptions opt) {
-  morphage::AtomicFileSet::checkWritable(outPath);  // before the long work
-  if (!reportPath.empty()) morphage::AtomicFileSet::checkWritable(reportPath);
+  morphage::OutputSet::checkWritable(outPath);  // before the long work
+  if (!reportPath.empty()) morphage::OutputSet::checkWritable(reportPath);
   const auto templ = morphage::readMesh<double>(templPath);
   const auto target = morphage::readMesh<double>(targetPath);
   if (templ.numFaces() == 0) throw morphage::InvalidArgument(templPath + ": the template has no triangles");
   if (target.numVertices() == 0) throw morphage::InvalidArgument(targetPath + ": the target has no vertices");
   opt.stiffness = parseStiffness(stiffness);
   if (opt.maxIterationsPerLevel < 1 || opt.maxIterationsPerLevel > 10000)
-    throw morphage::InvalidArgument("--max-iterations must be in 1..10000, got " + std::to_string(opt.maxIterationsPerLevel));
+    throw morphage_cli::OptionError("--max-iterations must be in 1..10000, got " + std::to_string(opt.maxIterationsPerLevel));
   if (!(opt.medianChangeTolerance > 0 && opt.medianChangeTolerance < 1))
-    throw morphage::InvalidArgument("--tolerance must be in (0, 1), got " + std::to_string(opt.medianChangeTolerance));
+    throw morphage_cli::OptionError("--tolerance must be in (0, 1), got " + std::to_string(opt.medianChangeTolerance));
   if (opt.andersonDepth < 0 || opt.andersonDepth > 50)
-    throw morphage::InvalidArgument("--anderson must be in 0..50, got " + std::to_string(opt.andersonDepth));
+    throw morphage_cli::OptionError("--anderson must be in 0..50, got " + std::to_string(opt.andersonDepth));
   morphage::NonRigidICP<morphage::TriangleMesh<double>> nicp(templ, opt);
   if (!landmarksPath.empty()) nicp.setLandmarks(morphage::readLandmarks(landmarksPath, templ.numVertices()));
   morphage::NonRigidICPResult<double> res;
@@ -79,10 +79,11 @@ void run(const std::string& templPath, const std::string& targetPath, const std:
       }
     throw morphage::NumericalError("nicp --strict: the registration did not converge (" + why + "); nothing written");
   }
-  // The report first, then the mesh; a failing mesh write takes the report back, so the two
-  // outputs exist together or not at all.
+  // The mesh and the report as one unit: both or neither.
+  morphage::OutputSet files;
+  files.stageFile(outPath, [&](const std::string& tmp) { morphage::writeMesh(tmp, out); });
   if (!reportPath.empty()) {
-    nlohmann::json j;
+    Json j;
     j["template"] = templPath;
     j["target"] = targetPath;
     j["template_vertices"] = templ.numVertices();
@@ -96,25 +97,20 @@ void run(const std::string& templPath, const std::string& targetPath, const std:
     j["flipped_normal_parts"] = r.flippedNormalParts;
     j["flipped_triangles"] = r.flippedTriangles;
     j["stiffened_vertices"] = r.stiffenedVertices;
-    nlohmann::json levels = nlohmann::json::array();
+    Json levels = Json::array();
     for (const auto& l : r.levels)
-      levels.push_back({{"stiffness", l.stiffness}, {"landmark_weight", l.landmarkWeight}, {"iterations", l.iterations},
+      levels.push_back(jsonObject({{"stiffness", l.stiffness}, {"landmark_weight", l.landmarkWeight}, {"iterations", l.iterations},
                         {"median_change", l.medianChange}, {"mean_distance", l.meanDistance},
                         {"matched_fraction", l.matchedFraction}, {"converged", l.converged},
                         {"reached_iteration_cap", !l.converged && l.iterations == opt.maxIterationsPerLevel},
                         {"factorizations", l.factorizations}, {"acceleration_rejected", l.accelerationRejected},
                         {"flip_repairs", l.flipRepairs}, {"flipped_triangles", l.flippedTriangles},
                         {"search_seconds", l.searchSeconds}, {"factor_seconds", l.factorSeconds},
-                        {"solve_seconds", l.solveSeconds}});
+                        {"solve_seconds", l.solveSeconds}}));
     j["levels"] = levels;
-    morphage::writeAtomically(reportPath, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+    files.addBytes(reportPath, jsonText(j));
   }
-  try {
-    morphage::writeMesh(outPath, out);
-  } catch (...) {
-    if (!reportPath.empty()) std::remove(reportPath.c_str());
-    throw;
-  }
+  files.commit();
   if (!quiet)
     std::fprintf(stderr, "nicp: %zu vertices onto %zu, %d iterations in %.2f s, mean distance %.4g\n", templ.numVertices(),
                  target.numVertices(), r.iterations, r.seconds, r.meanDistance);

@@ -20,9 +20,9 @@ namespace {
 void run(const std::string& curves, int pointsPerCurve, const std::string& points, const std::string& size,
          double sigmaS, double sigmaPhi, bool exact, const std::string& out) {
   const auto sz = parseSize(size, 3, "--size");
-  morphage::AtomicFileSet::checkWritable(out);
+  morphage::OutputSet::checkWritable(out);
   if (pointsPerCurve < 2 || pointsPerCurve > 100000)
-    throw morphage::InvalidArgument("--points-per-curve must be in 2..100000, got " + std::to_string(pointsPerCurve));
+    throw morphage_cli::OptionError("--points-per-curve must be in 2..100000, got " + std::to_string(pointsPerCurve));
   // The map (float) and the fast path's lattice and convolution buffers (about three maps).
   const double cells = double(sz[0]) * double(sz[1]) * double(sz[2]);
   requireMemory(4.0 * 4.0 * cells, "parzen " + size);
@@ -77,7 +77,7 @@ void setup(CLI::App& app) {
   c->add_flag("--exact", *exact, "evaluate the formula per cell (slow reference)");
   c->add_option("--out", *out, "output .npy (float32, W x H x A)")->required();
   c->callback([=] {
-    if (curves->empty() == points->empty()) throw morphage::InvalidArgument("parzen: give exactly one of --curves or --points");
+    if (curves->empty() == points->empty()) throw morphage_cli::OptionError("parzen: give exactly one of --curves or --points");
     run(*curves, *k, *points, *size, *sigmaS, *sigmaPhi, *exact, *out);
   });
 }

@@ -18,11 +18,10 @@
 #include <morphage/io/npy.hpp>
 #include <morphage/model/pca_model.hpp>
 #include <morphage/model/randomized_pca.hpp>
+#include <morphage/model/io/pca_model_dir.hpp>
 #if MORPHAGE_HAVE_HDF5
 #include <morphage/model/io/statismo_hdf5.hpp>
 #endif
-
-#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdint>
@@ -52,55 +51,14 @@ bool endsWith(const std::string& s, const std::string& suffix) {
 }
 bool isHdf5Path(const std::string& p) { return endsWith(p, ".h5") || endsWith(p, ".hdf5") || endsWith(p, ".hdf"); }
 
-void writeModelFiles(const Model& model, const std::string& dir, bool unbiased);
-
 void writeModelDir(const Model& model, const std::string& outDir, bool unbiased) {
-  // Built in a temporary folder and swapped in: an existing model directory is replaced as a
-  // whole, never left with a mix of old and new files.
-  morphage::writeDirectoryAtomically(outDir, [&](const std::string& dir) { writeModelFiles(model, dir, unbiased); });
-}
-
-void writeModelFiles(const Model& model, const std::string& dir, bool unbiased) {
-  const std::size_t n = std::size_t(model.dimension()), k = std::size_t(model.numComponents());
-  morphage::writeNpy(dir + "/mean.npy", model.mean());
-  // The basis is column-major in memory: store it as a Fortran-order (n, k) array, which numpy
-  // loads as the same n x k matrix, straight from memory.
-  morphage::writeNpy(dir + "/basis.npy", model.basis(), true);
-  morphage::writeNpy(dir + "/stddev.npy", model.stddev());
-  nlohmann::json j;
-  j["format"] = "morphage-pca";
-  j["dimension"] = n;
-  j["components"] = k;
-  j["samples"] = model.numSamples();
-  j["normalization"] = unbiased ? "1/(m-1)" : "1/m";
-  j["noiseVariance"] = double(model.noiseVariance());
-  j["totalVariance"] = model.totalVariance();
-  const std::string text = j.dump(2) + "\n";
-  morphage::writeAtomically(dir + "/model.json", [&](std::ostream& o) { o << text; }, false);
+  morphage::PCAModelDirInfo info;
+  info.unbiased = unbiased;
+  morphage::savePCAModelDir(outDir, model, info);
 }
 
 Model loadModel(const std::string& path, const std::string& group) {
-  if (isDirectory(path)) {
-    Eigen::VectorXd mean = morphage::readNpyVector<double>(path + "/mean.npy");
-    const auto B = morphage::readNpyMatrix<double>(path + "/basis.npy");
-    Eigen::VectorXd sd = morphage::readNpyVector<double>(path + "/stddev.npy");
-    if (B.rows() != mean.size() || B.cols() != sd.size())
-      throw morphage::InvalidArgument(path + ": basis.npy is " + std::to_string(B.rows()) + " x " +
-                                      std::to_string(B.cols()) + ", expected " + std::to_string(mean.size()) + " x " +
-                                      std::to_string(sd.size()) + " (mean.npy x stddev.npy)");
-    double noise = 0;
-    std::ifstream js(path + "/model.json");
-    if (js) {
-      try {
-        nlohmann::json j;
-        js >> j;
-        noise = j.value("noiseVariance", 0.0);
-      } catch (const std::exception& e) {
-        throw morphage::ParseError(path + "/model.json", -1, -1, e.what());
-      }
-    }
-    return Model(std::move(mean), Eigen::MatrixXd(B), std::move(sd), noise);
-  }
+  if (isDirectory(path)) return morphage::loadPCAModelDir(path);
   if (isHdf5Path(path)) {
 #if MORPHAGE_HAVE_HDF5
     return morphage::readStatismoModel<double>(path, group).model;
@@ -174,7 +132,7 @@ void setupPca(CLI::App& app) {
 
   auto b = std::make_shared<BuildArgs>();
   auto* build = pca->add_subcommand("build", "build a PCA model from samples, one per row");
-  build->add_option("--samples", b->samples, "m x n float .npy, one sample per row")->required()->check(CLI::ExistingFile);
+  build->add_option("--samples", b->samples, "m x n float .npy, one sample per row")->required();
   auto* outDir = build->add_option("--out-dir", b->outDir, "write D/mean.npy, D/basis.npy, D/stddev.npy");
   auto* out = build->add_option("--out", b->out, "write a statismo HDF5 file instead");
   outDir->excludes(out);
@@ -194,12 +152,12 @@ void setupPca(CLI::App& app) {
       ->check(CLI::IsMember({"gaussian", "sparse"}));
   build->add_flag("--float", b->useFloat, "compute in single precision (half the memory; files stay float64)");
   build->callback([b, build]() {
-    if (b->outDir.empty() && b->out.empty()) throw morphage::InvalidArgument("pca build: give --out-dir D or --out model.h5");
-    if (!b->out.empty()) morphage::AtomicFileSet::checkWritable(b->out);  // before the long work
+    if (b->outDir.empty() && b->out.empty()) throw morphage_cli::OptionError("pca build: give --out-dir D or --out model.h5");
+    if (!b->out.empty()) morphage::OutputSet::checkWritable(b->out);  // before the long work
     if (!b->outDir.empty() && std::filesystem::exists(b->outDir) && !std::filesystem::is_directory(b->outDir))
       throw morphage::IOError(b->outDir, "exists and is not a directory");
     if (build->count("--variance") && !(b->variance > 0 && b->variance <= 1))
-      throw morphage::InvalidArgument("pca build: --variance must be a fraction in (0, 1], got " + std::to_string(b->variance));
+      throw morphage_cli::OptionError("pca build: --variance must be a fraction in (0, 1], got " + std::to_string(b->variance));
     const auto h = morphage::readNpyHeader(b->samples);
     if (h.shape.size() != 2)
       throw morphage::InvalidArgument(b->samples + ": expected a 2-D array (m samples x n values), got " +
@@ -211,18 +169,18 @@ void setupPca(CLI::App& app) {
     if (randomized) {
       const long m = long(h.shape[0]), n = long(h.shape[1]), mn = std::min(m, n);
       if (!build->count("--components"))
-        throw morphage::InvalidArgument("pca build --method randomized: give --components K (1.." + std::to_string(mn) + ")");
+        throw morphage_cli::OptionError("pca build --method randomized: give --components K (1.." + std::to_string(mn) + ")");
       if (build->count("--variance"))
-        throw morphage::InvalidArgument("pca build: --variance needs --method exact (randomized keeps --components K)");
+        throw morphage_cli::OptionError("pca build: --variance needs --method exact (randomized keeps --components K)");
       if (b->components < 1 || b->components > mn)
-        throw morphage::InvalidArgument("pca build: --components " + std::to_string(b->components) + " outside [1, " +
+        throw morphage_cli::OptionError("pca build: --components " + std::to_string(b->components) + " outside [1, " +
                                         std::to_string(mn) + "] = [1, min(m, n)] for " + b->samples + " (" +
                                         std::to_string(m) + " x " + std::to_string(n) + ")");
       if (b->powerIterations < 0 || b->powerIterations > 20)
-        throw morphage::InvalidArgument("pca build: --power-iterations " + std::to_string(b->powerIterations) +
+        throw morphage_cli::OptionError("pca build: --power-iterations " + std::to_string(b->powerIterations) +
                                         " outside [0, 20]");
       if (b->oversampling < 0)
-        throw morphage::InvalidArgument("pca build: --oversampling must be >= 0, got " + std::to_string(b->oversampling));
+        throw morphage_cli::OptionError("pca build: --oversampling must be >= 0, got " + std::to_string(b->oversampling));
     }
     morphage_cli::ProgressBar bar("pca build", !b->quiet);
     const Model model = b->useFloat ? buildModelAs<float>(*b, bar.callback()) : buildModelAs<double>(*b, bar.callback());
@@ -245,9 +203,9 @@ void setupPca(CLI::App& app) {
 
   auto p = std::make_shared<ProjectArgs>();
   auto* proj = pca->add_subcommand("project", "coefficients (eq. 3.12) of samples, one per row");
-  proj->add_option("--model", p->model, "model directory or statismo .h5 file")->required()->check(CLI::ExistingPath);
+  proj->add_option("--model", p->model, "model directory or statismo .h5 file")->required();
   proj->add_option("--group", p->group, "HDF5 group prefix (shape, color, expression)");
-  proj->add_option("--samples", p->samples, "p x n .npy, one sample per row")->required()->check(CLI::ExistingFile);
+  proj->add_option("--samples", p->samples, "p x n .npy, one sample per row")->required();
   proj->add_option("--out", p->out, "p x k coefficients .npy")->required();
   proj->callback([p]() {
     const Model model = loadModel(p->model, p->group);
@@ -258,7 +216,7 @@ void setupPca(CLI::App& app) {
 
   auto s = std::make_shared<SampleArgs>();
   auto* samp = pca->add_subcommand("sample", "random instances with alpha ~ N(0, I), one per row");
-  samp->add_option("--model", s->model, "model directory or statismo .h5 file")->required()->check(CLI::ExistingPath);
+  samp->add_option("--model", s->model, "model directory or statismo .h5 file")->required();
   samp->add_option("--group", s->group, "HDF5 group prefix (shape, color, expression)");
   samp->add_option("--count", s->count, "number of samples")->required()->check(CLI::PositiveNumber);
   samp->add_option("--seed", s->seed, "random seed")->required();
@@ -277,6 +235,8 @@ void setupPca(CLI::App& app) {
 /// `pca instance`: one mesh per row of coefficients (the inverse of `pca project`), with the
 /// template's faces and UVs; written as a unit into --out-dir.
 void runInstance(const InstanceArgs& a) {
+  if (a.prefix.find_first_of("/\\") != std::string::npos || a.prefix == "." || a.prefix == "..")
+    throw CLI::ValidationError("--prefix", "'" + a.prefix + "' is a file name prefix; it may not name another folder");
   const Model model = loadModel(a.model, a.group);
   const RowMatrix C = morphage::readNpyMatrix<double>(a.coefficients);
   if (C.cols() != model.numComponents())
@@ -298,7 +258,7 @@ void runInstance(const InstanceArgs& a) {
     m.normals.resize(0, 3);  // the template's normals do not belong to the new shape
     meshes.push_back(std::move(m));
   }
-  morphage::writeDirectoryAtomically(a.outDir, [&](const std::string& dir) {
+  morphage::writeDirectoryFiles(a.outDir, [&](const std::string& dir) {
     for (std::size_t i = 0; i < meshes.size(); ++i) {
       std::string id = std::to_string(i);
       id.insert(0, std::size_t(std::max(0, digits - int(id.size()))), '0');
@@ -313,13 +273,13 @@ void setupPcaInstance(CLI::App& app) {
   CLI::App* pca = app.get_subcommand("pca");
   auto a = std::make_shared<InstanceArgs>();
   auto* inst = pca->add_subcommand("instance", "meshes mean + U diag(sigma) alpha, one per row of --coefficients (inverse of project)");
-  inst->add_option("--model", a->model, "model directory or statismo .h5 file")->required()->check(CLI::ExistingPath);
+  inst->add_option("--model", a->model, "model directory or statismo .h5 file")->required();
   inst->add_option("--group", a->group, "HDF5 group prefix (shape, color, expression)");
   inst->add_option("--coefficients", a->coefficients, "p x k .npy, alpha in standard deviations (as pca project writes)")
-      ->required()->check(CLI::ExistingFile);
+      ->required();
   inst->add_option("--template", a->templ, "mesh whose faces and UVs the instances take (.obj, .ply, .off)")
-      ->required()->check(CLI::ExistingFile);
-  inst->add_option("--out-dir", a->outDir, "folder for instance_0000.obj, ... (replaced as a whole)")->required();
+      ->required();
+  inst->add_option("--out-dir", a->outDir, "folder for instance_0000.obj, ... (written as a unit; other files are left alone)")->required();
   inst->add_option("--prefix", a->prefix, "file name prefix")->capture_default_str();
   inst->callback([a]() { runInstance(*a); });
 }

@@ -162,6 +162,10 @@ void runPhotometricStereoTextureSpace(const std::vector<morphage::Image<float>>&
   {
     ProgressBar bar("photometric-stereo");
     r = ps.compute(bar.callback());
+    if (r.normalTexels == 0 && r.vertexNormalTexels == 0)
+      throw morphage::NumericalError("photometric-stereo: no texel has a normal: the lights reach no texel from three independent "
+                                     "directions (are they coplanar with the surface, or on it?) and no --vertex-normals were given; "
+                                     "nothing written");
     if (o.refine > 0) {
       morphage::Image<double> axes;
       if (vertexNormals) {
@@ -182,7 +186,7 @@ void runPhotometricStereoTextureSpace(const std::vector<morphage::Image<float>>&
     }
   }
   // outputs, as one unit
-  morphage::AtomicFileSet files;
+  morphage::OutputSet files;
   const std::string d = outDir + "/";
   files.addBytes(d + "normals.npy", psNpyBytes(r.normals, {H, W, C, 3}));
   files.addBytes(d + "albedo.npy", psNpyBytes(r.albedo, {H, W, C}));
@@ -202,7 +206,6 @@ void runPhotometricStereoTextureSpace(const std::vector<morphage::Image<float>>&
     files.addBytes(d + "displacement.png", morphage::encodePNG(morphage::ImageView<const std::uint8_t>(
                                                psValuePreview<std::uint8_t>(ref.displacement, -double(m), m > 0 ? double(m) : 1.0).view())));
   }
-  makeDirectory(outDir);
   files.commit();
   std::size_t hist[5] = {0};
   for (auto v : r.lightsUsed.pixels()) ++hist[std::min<int>(v, 4)];
@@ -310,11 +313,11 @@ void runPhotometricStereoFromPhotos(const std::string& meshPath, const std::stri
 }
 
 void runTextureSpace(const PsArgs& a) {
-  if (a.images.size() < 3) throw morphage::InvalidArgument("--images: need at least 3 radiance maps, got " + std::to_string(a.images.size()));
-  if (a.camerasPerLight < 1) throw morphage::InvalidArgument("--cameras-per-light must be >= 1, got " + std::to_string(a.camerasPerLight));
+  if (a.images.size() < 3) throw morphage_cli::OptionError("--images: need at least 3 radiance maps, got " + std::to_string(a.images.size()));
+  if (a.camerasPerLight < 1) throw morphage_cli::OptionError("--cameras-per-light must be >= 1, got " + std::to_string(a.camerasPerLight));
   const std::size_t K = std::size_t(a.camerasPerLight);
   if (a.images.size() % K != 0)
-    throw morphage::InvalidArgument("--images: " + std::to_string(a.images.size()) + " maps are not a multiple of --cameras-per-light " + std::to_string(K));
+    throw morphage_cli::OptionError("--images: " + std::to_string(a.images.size()) + " maps are not a multiple of --cameras-per-light " + std::to_string(K));
   const std::vector<morphage::PhotometricLight> lights = morphage::readLightsJson(a.lights);
   if (lights.size() * K != a.images.size())
     throw morphage::InvalidArgument(a.lights + ": " + std::to_string(lights.size()) + " lights x " + std::to_string(K) +
@@ -375,11 +378,11 @@ void runTextureSpace(const PsArgs& a) {
 
 void run(const PsArgs& a) {
   psCheckOutDir(a.outDir);
-  if (a.refine < 0 || a.refine > 10000) throw morphage::InvalidArgument("--refine must be in 0..10000, got " + std::to_string(a.refine));
+  if (a.refine < 0 || a.refine > 10000) throw morphage_cli::OptionError("--refine must be in 0..10000, got " + std::to_string(a.refine));
   if (!(a.shadowThreshold >= 0 && a.shadowThreshold < 1))
-    throw morphage::InvalidArgument("--shadow-threshold must be in [0, 1), got " + std::to_string(a.shadowThreshold));
+    throw morphage_cli::OptionError("--shadow-threshold must be in [0, 1), got " + std::to_string(a.shadowThreshold));
   if (!(a.lowpassSigma >= 0 && a.lowpassSigma < 1e6))
-    throw morphage::InvalidArgument("--lowpass-sigma must be >= 0, got " + std::to_string(a.lowpassSigma));
+    throw morphage_cli::OptionError("--lowpass-sigma must be >= 0, got " + std::to_string(a.lowpassSigma));
   const bool textureSpace = !a.images.empty() || !a.positions.empty();
   const bool meshMode = !a.mesh.empty() || !a.cameras.empty() || !a.photosDir.empty();
   if (textureSpace == meshMode)

@@ -27,13 +27,13 @@ void quiltRun(const std::string& input, const std::string& size, int patch, int 
               std::uint64_t seed, int searchLevels, int refine, bool noCut, const std::string& out) {
   const auto sz = parseSize(size, 2, "--size");
   const std::string oext = lowerExtension(out);
-  if (oext != ".png" && oext != ".npy") throw morphage::InvalidArgument("--out must end in .png or .npy, got " + out);
-  morphage::AtomicFileSet::checkWritable(out);
-  if (patch < 1 || patch > 4096) throw morphage::InvalidArgument("--patch must be in 1..4096, got " + std::to_string(patch));
+  if (oext != ".png" && oext != ".npy") throw morphage_cli::OptionError("--out must end in .png or .npy, got " + out);
+  morphage::OutputSet::checkWritable(out);
+  if (patch < 1 || patch > 4096) throw morphage_cli::OptionError("--patch must be in 1..4096, got " + std::to_string(patch));
   if (overlap < 0 || overlap >= patch)
-    throw morphage::InvalidArgument("--overlap must be in 0..patch-1, got " + std::to_string(overlap) + " with --patch " +
+    throw morphage_cli::OptionError("--overlap must be in 0..patch-1, got " + std::to_string(overlap) + " with --patch " +
                                     std::to_string(patch));
-  if (refine < 1 || refine > 100000) throw morphage::InvalidArgument("--refine must be in 1..100000, got " + std::to_string(refine));
+  if (refine < 1 || refine > 100000) throw morphage_cli::OptionError("--refine must be in 1..100000, got " + std::to_string(refine));
   morphage::ImageQuiltingOptions o;
   o.patchSize = std::size_t(patch);
   o.overlap = std::size_t(overlap);
@@ -44,10 +44,10 @@ void quiltRun(const std::string& input, const std::string& size, int patch, int 
   if (searchLevels < 0) {  // automatic: 4x coarse-to-fine where the patch allows it, else exhaustive
     o.searchLevels = (patch % 4 == 0 && overlap >= 4) ? 2 : 0;
   } else {
-    if (searchLevels > 4) throw morphage::InvalidArgument("--search-levels must be in 0..4, got " + std::to_string(searchLevels));
+    if (searchLevels > 4) throw morphage_cli::OptionError("--search-levels must be in 0..4, got " + std::to_string(searchLevels));
     o.searchLevels = std::size_t(searchLevels);
   }
-  requireMemory(4.0 * 3.0 * double(sz[0]) * double(sz[1]) * 4.0, "quilt " + size);
+  requireMemory(4.0 * 3.0 * double(sz[0]) * double(sz[1]) * 4.0 + floatImageFileSize(input).readBytes, "quilt " + size);
   const FloatImageFile in = readFloatImageFile(input);
   requireMemory(4.0 * 3.0 * double(sz[0]) * double(sz[1]) * double(in.image.channels()), "quilt " + size);
   ProgressBar bar("quilt");
@@ -56,7 +56,7 @@ void quiltRun(const std::string& input, const std::string& size, int patch, int 
   const morphage::Image<float> q = morphage::imageQuilting(in.image, std::size_t(sz[0]), std::size_t(sz[1]), o);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   bar.finish();
-  morphage::AtomicFileSet files;
+  morphage::OutputSet files;
   files.addBytes(out, encodeFloatImageFile(out, q, in.sixteen, in.npy2d));
   files.commit();
   std::fprintf(stderr, "quilt: %zux%zux%zu -> %dx%d, patch %d overlap %d, search %s, %.3f s\n", in.image.width(),

@@ -76,6 +76,10 @@ morphage::TextureSampler renderReadNormalMap(const std::string& path) {
   for (std::size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i]))
       throw morphage::InvalidArgument(path + ": element " + std::to_string(i) + " is not finite");
+  std::size_t defined = 0;  // texels with a direction (zero marks an undefined texel)
+  for (std::size_t t = 0; t + 2 < v.size(); t += 3) defined += v[t] != 0 || v[t + 1] != 0 || v[t + 2] != 0;
+  if (defined == 0)
+    throw morphage::InvalidArgument(path + ": every normal is zero: the map defines no direction (was it written by a failed run?)");
   return morphage::TextureSampler(v.data(), a.shape[1], a.shape[0], 3);
 }
 
@@ -120,33 +124,33 @@ bool renderInsideMesh(const morphage::BVH<double>& bvh, const Eigen::Vector3d& p
 
 void runRender(const RenderArgs& a) {
   // Options and outputs first.
-  morphage::AtomicFileSet outputs;
+  morphage::OutputSet outputs;
   if (renderLower(morphage_cli::lowerExtension(a.out)) != ".png")
-    throw morphage::InvalidArgument("render: --out must be a .png file, got '" + a.out + "'");
-  morphage::AtomicFileSet::checkWritable(a.out);
+    throw morphage_cli::OptionError("render: --out must be a .png file, got '" + a.out + "'");
+  morphage::OutputSet::checkWritable(a.out);
   std::string floatExt;
   if (!a.outFloat.empty()) {
     floatExt = lowerExtension(a.outFloat);
     if (floatExt != ".npy" && floatExt != ".hdr")
-      throw morphage::InvalidArgument("render: --out-float must be a .npy or .hdr file, got '" + a.outFloat + "'");
-    morphage::AtomicFileSet::checkWritable(a.outFloat);
+      throw morphage_cli::OptionError("render: --out-float must be a .npy or .hdr file, got '" + a.outFloat + "'");
+    morphage::OutputSet::checkWritable(a.outFloat);
   }
   for (const auto* b : {&a.outDepth, &a.outNormals, &a.outAlbedo})
     if (!b->empty()) {
       if (lowerExtension(*b) != ".npy")
         throw morphage::InvalidArgument("render: the depth, normal and albedo buffers are written as .npy, got '" + *b + "'");
-      morphage::AtomicFileSet::checkWritable(*b);
+      morphage::OutputSet::checkWritable(*b);
     }
   const bool wantBuffers = !a.outDepth.empty() || !a.outNormals.empty() || !a.outAlbedo.empty();
   if (a.supersample < 1 || a.supersample > 8)
-    throw morphage::InvalidArgument("render: --supersample must be in 1..8, got " + std::to_string(a.supersample));
+    throw morphage_cli::OptionError("render: --supersample must be in 1..8, got " + std::to_string(a.supersample));
   if (!a.normalMaps.empty() && a.normalMaps.size() != 3)
-    throw morphage::InvalidArgument("render: --normal-maps takes three files (red, green, blue), got " +
+    throw morphage_cli::OptionError("render: --normal-maps takes three files (red, green, blue), got " +
                                     std::to_string(a.normalMaps.size()));
   std::vector<int> size;
   if (!a.size.empty()) {
     size = parseSize(a.size, 2, "--size");
-    if (size[0] > 16384 || size[1] > 16384) throw morphage::InvalidArgument("render: --size is limited to 16384x16384");
+    if (size[0] > 16384 || size[1] > 16384) throw morphage_cli::OptionError("render: --size is limited to 16384x16384");
   }
   // Without a scene file: the portrait scene, or, with --env, the environment alone (its light
   // replaces the portrait lights and ambient). A scene file starts from the neutral scene.
@@ -217,7 +221,7 @@ void runRender(const RenderArgs& a) {
   if (!a.env.empty()) {
     const std::string ext = lowerExtension(a.env);
     if (ext != ".hdr")
-      throw morphage::InvalidArgument("render: --env must be a Radiance .hdr file (OpenEXR is not supported), got '" +
+      throw morphage_cli::OptionError("render: --env must be a Radiance .hdr file (OpenEXR is not supported), got '" +
                                       a.env + "'");
     const auto map = morphage::readRadianceHDR(a.env);
     desc.scene.environment = std::make_shared<morphage::EnvironmentLight>(map.view(), desc.environmentScale);
@@ -257,7 +261,7 @@ void runRender(const RenderArgs& a) {
     const morphage::CameraModel cam = morphage::detail::cameraFromJsonEntry(desc.cameraEntry);
     const int CW = size.empty() ? cam.width() : W, CH = size.empty() ? cam.height() : H;
     if (CW != cam.width() || CH != cam.height())
-      throw morphage::InvalidArgument("render: --size " + a.size + " differs from the camera's " +
+      throw morphage_cli::OptionError("render: --size " + a.size + " differs from the camera's " +
                                       std::to_string(cam.width()) + "x" + std::to_string(cam.height()) +
                                       " (a calibrated camera renders at its own size)");
     checkEye(cam.center());

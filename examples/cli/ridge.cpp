@@ -9,13 +9,14 @@
 #include <morphage/io/npy.hpp>
 #include <morphage/model/ridge_map.hpp>
 
-#include <nlohmann/json.hpp>
+#include <morphage/io/json.hpp>
 
 #include <iostream>
 #include <memory>
 #include <string>
 
 #include "command.hpp"
+#include "common.hpp"
 
 namespace {
 
@@ -26,15 +27,15 @@ struct RidgeArgs {
 void setupRidge(CLI::App& app) {
   auto a = std::make_shared<RidgeArgs>();
   auto* cmd = app.add_subcommand("ridge", "ridge-regression map M = B (A^T A + lambda I)^-1 A^T between coefficient spaces");
-  cmd->add_option("--from", a->from, "p x mf .npy, source coefficients, one sample per row")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--to", a->to, "p x ms .npy, target coefficients, one sample per row")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--from", a->from, "p x mf .npy, source coefficients, one sample per row")->required();
+  cmd->add_option("--to", a->to, "p x ms .npy, target coefficients, one sample per row")->required();
   cmd->add_option("--lambda", a->lambda, "regularisation weight >= 0, or 'auto' (leave-one-out)")->required();
   cmd->add_option("--out", a->out, "ms x mf .npy map (beta = M alpha)")->required();
   cmd->callback([a]() {
     const auto A = morphage::readNpyMatrix<double>(a->from);
     const auto B = morphage::readNpyMatrix<double>(a->to);
     if (A.rows() != B.rows())
-      throw morphage::InvalidArgument("ridge: --from has " + std::to_string(A.rows()) + " samples (rows), --to has " +
+      throw morphage_cli::OptionError("ridge: --from has " + std::to_string(A.rows()) + " samples (rows), --to has " +
                                       std::to_string(B.rows()));
     morphage::RidgeMap<double> map;
     if (a->lambda == "auto") {
@@ -48,18 +49,17 @@ void setupRidge(CLI::App& app) {
         used = 0;
       }
       if (used != a->lambda.size() || !(lambda >= 0))
-        throw morphage::InvalidArgument("ridge: --lambda must be a number >= 0 or 'auto', got '" + a->lambda + "'");
+        throw morphage_cli::OptionError("ridge: --lambda must be a number >= 0 or 'auto', got '" + a->lambda + "'");
       map = morphage::RidgeMap<double>::fit(A.transpose(), B.transpose(), lambda);
     }
     morphage::writeNpy(a->out, map.matrix());
-    nlohmann::json j;
+    morphage::JsonValue j = morphage::JsonValue::object();
     j["lambda"] = map.lambda();
     if (A.rows() >= 2) {
       const double e = morphage::RidgeMap<double>::looError(A.transpose(), B.transpose(), map.lambda());
-      if (std::isfinite(e)) j["looError"] = e;
-      else j["looError"] = nullptr;
+      j["looError"] = morphage_cli::jsonNumber(e);  // null when it cannot be computed
     }
-    std::cout << j.dump() << "\n";
+    std::cout << morphage::toJson(j, -1) << "\n";
   });
 }
 

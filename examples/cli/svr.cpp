@@ -6,7 +6,7 @@
 #include <morphage/learn/nu_svr.hpp>
 #include <morphage/learn/svr_gradient.hpp>
 
-#include <nlohmann/json.hpp>
+#include <morphage/io/json.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -20,6 +20,10 @@
 namespace {
 
 using morphage_cli::parseNumbers;
+using morphage_cli::Json;
+using morphage_cli::jsonNumber;
+using morphage_cli::jsonObject;
+using morphage_cli::jsonText;
 
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -39,7 +43,7 @@ std::vector<double> parseRange(const std::string& s, const std::string& flag) {
   const std::vector<double> parts = parseNumbers(s, ':', flag, "start:stop:step (log2 exponents)");
   if (parts.size() == 1) return parts;
   if (parts.size() != 3)
-    throw morphage::InvalidArgument(flag + ": expected start:stop:step (log2 exponents), got '" + s + "'");
+    throw morphage_cli::OptionError(flag + ": expected start:stop:step (log2 exponents), got '" + s + "'");
   return morphage::rangeInclusive(parts[0], parts[1], parts[2]);
 }
 
@@ -65,13 +69,13 @@ void runTrain(const SvrOptions& o) {
   p.gamma = o.gamma;
   p.eps = o.eps;
   if (!(o.gamma > 0) || !std::isfinite(o.gamma))
-    throw morphage::InvalidArgument("--gamma must be a positive number (K = exp(-gamma |a-b|^2)), got " + std::to_string(o.gamma));
-  if (!(o.nu > 0 && o.nu <= 1)) throw morphage::InvalidArgument("--nu must be in (0, 1], got " + std::to_string(o.nu));
-  if (!(o.c > 0) || !std::isfinite(o.c)) throw morphage::InvalidArgument("--c must be a positive number, got " + std::to_string(o.c));
-  if (!(o.eps > 0) || !std::isfinite(o.eps)) throw morphage::InvalidArgument("--eps must be a positive number, got " + std::to_string(o.eps));
+    throw morphage_cli::OptionError("--gamma must be a positive number (K = exp(-gamma |a-b|^2)), got " + std::to_string(o.gamma));
+  if (!(o.nu > 0 && o.nu <= 1)) throw morphage_cli::OptionError("--nu must be in (0, 1], got " + std::to_string(o.nu));
+  if (!(o.c > 0) || !std::isfinite(o.c)) throw morphage_cli::OptionError("--c must be a positive number, got " + std::to_string(o.c));
+  if (!(o.eps > 0) || !std::isfinite(o.eps)) throw morphage_cli::OptionError("--eps must be a positive number, got " + std::to_string(o.eps));
   if (o.precision == "float") p = p.roundedToFloat();
   else if (o.precision != "double")
-    throw morphage::InvalidArgument("--param-precision: expected float or double, got '" + o.precision + "'");
+    throw morphage_cli::OptionError("--param-precision: expected float or double, got '" + o.precision + "'");
   morphage::NuSVRReport rep;
   morphage_cli::ProgressBar bar("svr train", !o.quiet);
   const auto m = morphage::trainNuSVR(X, y, p, &rep, bar.callback());
@@ -93,32 +97,36 @@ void runGrid(const SvrOptions& o) {
   morphage::NuSVRParams base;
   base.eps = o.eps;
   morphage_cli::ProgressBar bar("svr grid", !o.quiet);
-  if (o.trainBest) morphage::AtomicFileSet::checkWritable(o.out);
+  if (o.trainBest) morphage::OutputSet::checkWritable(o.out);
   if (!o.gridOut.empty()) {
-    if (!o.trainBest) throw morphage::InvalidArgument("--grid-out goes with --train-best (without it the grid is --out)");
-    morphage::AtomicFileSet::checkWritable(o.gridOut);
+    if (!o.trainBest) throw morphage_cli::OptionError("--grid-out goes with --train-best (without it the grid is --out)");
+    morphage::OutputSet::checkWritable(o.gridOut);
   }
   const auto res = morphage::gridSearchNuSVR(X, y, cs, gs, nus, o.folds, o.seed, base, bar.callback());
   bar.finish();
-  nlohmann::json j;
+  Json j;
   j["folds"] = o.folds;
-  j["seed"] = o.seed;
+  j["seed"] = morphage_cli::jsonUnsigned(o.seed);
   j["samples"] = X.rows();
   j["features"] = X.cols();
-  j["eps"] = o.eps;
+  j["eps"] = jsonNumber(o.eps);
   auto cell = [](const morphage::GridCell& c) {
-    return nlohmann::json{{"log2c", c.log2C},     {"log2g", c.log2Gamma},
-                          {"c", c.C},             {"gamma", c.gamma},
-                          {"nu", c.nu},           {"mse", c.mse},
-                          {"correlation", c.correlation}, {"squared_correlation", c.squaredCorrelation}};
+    return jsonObject({{"log2c", jsonNumber(c.log2C)},
+                       {"log2g", jsonNumber(c.log2Gamma)},
+                       {"c", jsonNumber(c.C)},
+                       {"gamma", jsonNumber(c.gamma)},
+                       {"nu", jsonNumber(c.nu)},
+                       {"mse", jsonNumber(c.mse)},
+                       {"correlation", jsonNumber(c.correlation)},  // null when the predictions are constant
+                       {"squared_correlation", jsonNumber(c.squaredCorrelation)}});
   };
-  j["cells"] = nlohmann::json::array();
+  j["cells"] = Json::array();
   for (const auto& c : res.cells) j["cells"].push_back(cell(c));
   j["best"] = cell(res.cells[res.best]);
-  const std::string text = j.dump(2) + "\n";
+  const std::string text = jsonText(j);
   // --train-best: --out is the model trained on all data with the best cell, the grid goes to
   // --grid-out (optional); both are written as a unit.
-  morphage::AtomicFileSet outputs;
+  morphage::OutputSet outputs;
   if (o.trainBest) {
     const auto& b = res.cells[res.best];
     morphage::NuSVRParams p = base;
@@ -168,7 +176,7 @@ void runPredict(const SvrOptions& o) {
       }
     }
   }
-  morphage::AtomicFileSet outputs;  // predictions and gradients as a unit
+  morphage::OutputSet outputs;  // predictions and gradients as a unit
   outputs.addBytes(o.out, morphage::encodeNpy(v.data(), {std::size_t(v.size())}));
   if (!o.grad.empty()) outputs.addBytes(o.grad, morphage::encodeNpy(G.data(), {std::size_t(G.rows()), std::size_t(G.cols())}));
   outputs.commit();

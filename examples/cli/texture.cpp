@@ -34,10 +34,10 @@ struct TexArgs {
 
 void texRun(const TexArgs& a) {
   if (a.size < 1 || a.size > 16384) throw CLI::ValidationError("--size", "must be in 1..16384, got " + std::to_string(a.size));
-  morphage::AtomicFileSet::checkWritable(a.out);
+  morphage::OutputSet::checkWritable(a.out);
   if (lowerExtension(a.out) != ".png") throw CLI::ValidationError("--out", "the texture is written as PNG (.png), got " + a.out);
   if (!a.vertexColors.empty()) {
-    morphage::AtomicFileSet::checkWritable(a.vertexColors);
+    morphage::OutputSet::checkWritable(a.vertexColors);
     if (lowerExtension(a.vertexColors) != ".ply") throw CLI::ValidationError("--vertex-colors", "per-vertex colours are written as PLY (.ply)");
   }
   if (!a.weightsDir.empty()) {
@@ -95,7 +95,7 @@ void texRun(const TexArgs& a) {
     }
   }
   const std::size_t C = r.texture.channels();
-  morphage::AtomicFileSet files;
+  morphage::OutputSet files;
   auto quantise = [&](auto tag) {
     using T = decltype(tag);
     const double full = double(std::numeric_limits<T>::max());
@@ -120,7 +120,6 @@ void texRun(const TexArgs& a) {
       for (Eigen::Index c = 0; c < 3; ++c) out.colors(i, c) = vc(i, C >= 3 ? c : 0);
     files.addBytes(a.vertexColors, morphage::encodePLY(out));
   }
-  if (!a.weightsDir.empty()) makeDirectory(a.weightsDir);
   files.commit();
   std::string per;
   for (std::size_t k = 0; k < cams.size(); ++k) per += (k ? ", " : "") + cams[k].name() + " " + std::to_string(r.visibleTexels[k]);

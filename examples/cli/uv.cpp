@@ -58,19 +58,21 @@ morphage::Image<std::uint8_t> uvLayoutPicture(const morphage::TriangleMatrix& F,
 
 void runUV(const UVArgs& a) {
   if (morphage_cli::lowerExtension(a.out) != ".obj")
-    throw morphage::InvalidArgument("uv: --out must be an .obj file (it keeps the per-vertex UVs), got " + a.out);
-  morphage::AtomicFileSet::checkWritable(a.out);
+    throw morphage_cli::OptionError("uv: --out must be an .obj file (it keeps the per-vertex UVs), got " + a.out);
+  morphage::OutputSet::checkWritable(a.out);
   if (!a.picture.empty()) {
-    morphage::AtomicFileSet::checkWritable(a.picture);
+    morphage::OutputSet::checkWritable(a.picture);
     if (morphage_cli::lowerExtension(a.picture) != ".png")
-      throw morphage::InvalidArgument("uv: --picture must be a .png file, got " + a.picture);
+      throw morphage_cli::OptionError("uv: --picture must be a .png file, got " + a.picture);
   }
   if (a.pictureSize < 16 || a.pictureSize > 8192)
-    throw morphage::InvalidArgument("uv: --picture-size must be in 16..8192, got " + std::to_string(a.pictureSize));
+    throw morphage_cli::OptionError("uv: --picture-size must be in 16..8192, got " + std::to_string(a.pictureSize));
+  if (!a.picture.empty())  // the RGB picture, its coverage and distortion buffers and the PNG
+    requireMemory(double(a.pictureSize) * double(a.pictureSize) * 24.0, "uv --picture-size " + std::to_string(a.pictureSize));
   if (a.method != "auto" && a.method != "lscm" && a.method != "mean-value")
-    throw morphage::InvalidArgument("uv: --method must be auto, lscm or mean-value, got '" + a.method + "'");
+    throw morphage_cli::OptionError("uv: --method must be auto, lscm or mean-value, got '" + a.method + "'");
   if (!a.pin.empty() && a.pin.size() != 2)
-    throw morphage::InvalidArgument("uv: --pin takes two vertex indices, got " + std::to_string(a.pin.size()));
+    throw morphage_cli::OptionError("uv: --pin takes two vertex indices, got " + std::to_string(a.pin.size()));
   morphage::TriangleMesh<double> mesh = morphage::readMesh<double>(a.mesh);
   morphage::LSCMOptions opt;
   if (a.pin.size() == 2) opt.pinned = {{a.pin[0], a.pin[1]}};
@@ -87,7 +89,7 @@ void runUV(const UVArgs& a) {
   bar.finish();
   mesh.uvs = res.uv;
   mesh.uvFaces.resize(0, 3);
-  morphage::AtomicFileSet files;
+  morphage::OutputSet files;
   files.addBytes(a.out, morphage::encodeOBJ(mesh));
   if (!a.picture.empty()) {
     const auto img = uvLayoutPicture(mesh.faces, res.uv, res.distortion, a.pictureSize);

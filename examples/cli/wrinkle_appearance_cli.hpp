@@ -87,10 +87,11 @@ inline void appearance(const AppearanceArgs& a) {
   if (set.numWrinkles() == 0) throw morphage::InvalidArgument(a.curves + ": no wrinkle curves to train on");
   if (!std::filesystem::is_directory(a.dataDir)) throw morphage::IOError(a.dataDir, "not a directory (--data-dir)");
   if (a.segment < 2 || a.segment > 4096 || a.segmentWidth < 1 || a.segmentWidth > 4096 || a.overlap < 0 || a.overlap >= a.segment)
-    throw morphage::InvalidArgument("--segment must be 2..4096, --segment-width 1..4096 and --overlap 0..segment-1");
-  if (a.components < 1 || a.components > 1000) throw morphage::InvalidArgument("--components must be in 1..1000");
-  if (a.mapLevels < 1 || a.mapLevels > 10) throw morphage::InvalidArgument("--map-levels must be in 1..10");
-  if (a.bandWidth < 0 || a.shadingSigma < 0) throw morphage::InvalidArgument("--band-width and --shading-sigma must be >= 0");
+    throw morphage_cli::OptionError("--segment must be 2..4096, --segment-width 1..4096 and --overlap 0..segment-1");
+  if (a.components < 1 || a.components > 1000) throw morphage_cli::OptionError("--components must be in 1..1000");
+  if (a.mapLevels < 1 || a.mapLevels > 10) throw morphage_cli::OptionError("--map-levels must be in 1..10");
+  if (!(a.bandWidth >= 0) || !(a.shadingSigma >= 0) || !std::isfinite(a.bandWidth) || !std::isfinite(a.shadingSigma))
+    throw morphage_cli::OptionError("--band-width and --shading-sigma must be finite numbers >= 0");
   if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
     throw morphage::IOError(a.outDir, "exists and is not a directory");
   const double band = bandWidthFor(a.bandWidth, set.width), sigma = a.shadingSigma > 0 ? a.shadingSigma : band;
@@ -190,11 +191,14 @@ inline morphage::LabeledCurveSet gridCurves(int n, int T) {
 }
 
 inline void render(const RenderArgs& a) {
-  if (!std::isfinite(a.age) || a.age < 0 || a.age > 150) throw morphage::InvalidArgument("--age must be in 0..150");
-  if (!(a.sigma >= 0) || a.sigma > 10) throw morphage::InvalidArgument("--sigma must be in 0..10 (standard deviations)");
-  if (a.size < 16 || a.size > 16384) throw morphage::InvalidArgument("--size must be in 16..16384, got " + std::to_string(a.size));
-  if (a.grid < 0 || a.grid > 32) throw morphage::InvalidArgument("--grid must be in 1..32, got " + std::to_string(a.grid));
-  if ((a.grid > 0) == !a.curves.empty()) throw morphage::InvalidArgument("give either --curves or --grid N");
+  if (!std::isfinite(a.age) || a.age < 0 || a.age > 150) throw morphage_cli::OptionError("--age must be in 0..150");
+  if (!(a.sigma >= 0) || a.sigma > 10) throw morphage_cli::OptionError("--sigma must be in 0..10 (standard deviations)");
+  if (a.size < 16 || a.size > 16384) throw morphage_cli::OptionError("--size must be in 16..16384, got " + std::to_string(a.size));
+  if (a.grid < 0 || a.grid > 32) throw morphage_cli::OptionError("--grid must be in 1..32, got " + std::to_string(a.grid));
+  if ((a.grid > 0) == !a.curves.empty()) throw morphage_cli::OptionError("give either --curves or --grid N");
+  // From the size alone, before anything is read: the float displacement and shading maps, two
+  // 8-bit pictures and the encoded files.
+  requireMemory(double(a.size) * double(a.size) * 64.0, "wrinkles render --size " + std::to_string(a.size));
   const LearnedAppearance learned = loadLearnedAppearance(a.model);
   const morphage::SegmentAppearanceModel& model = learned.model;
   if (model.textureWidth() != model.textureHeight())
@@ -250,7 +254,7 @@ inline void render(const RenderArgs& a) {
         pic(x, y, c) = std::uint8_t(std::lround(255.0 * morphage::linearToSrgb(float(std::clamp(lin, 0.0, 1.0)))));
       }
     }
-  morphage::AtomicFileSet files;
+  morphage::OutputSet files;
   files.addBytes(a.outDir + "/shading.npy", morphage::encodeNpy(maps.shading.data(), {S, S, maps.shading.channels()}));
   files.addBytes(a.outDir + "/displacement.npy", morphage::encodeNpy(maps.displacement.data(), {S, S, maps.displacement.channels()}));
   files.addBytes(a.outDir + "/shading.png", morphage::encodePNG(morphage::ImageView<const std::uint8_t>(shadePng.view())));
@@ -272,8 +276,10 @@ struct SynthDataArgs {
 };
 
 inline void synthData(const SynthDataArgs& a) {
-  if (a.faces < 1 || a.faces > 100000) throw morphage::InvalidArgument("--faces must be in 1..100000, got " + std::to_string(a.faces));
-  if (a.size < 16 || a.size > 8192) throw morphage::InvalidArgument("--size must be in 16..8192, got " + std::to_string(a.size));
+  if (a.faces < 1 || a.faces > 100000) throw morphage_cli::OptionError("--faces must be in 1..100000, got " + std::to_string(a.faces));
+  if (a.size < 16 || a.size > 8192) throw morphage_cli::OptionError("--size must be in 16..8192, got " + std::to_string(a.size));
+  // One face at a time: float displacement and texture, the 8-bit picture and the encoded files.
+  requireMemory(double(a.size) * double(a.size) * 56.0, "wrinkles synth-data --size " + std::to_string(a.size));
   if (std::filesystem::exists(a.outDir) && !std::filesystem::is_directory(a.outDir))
     throw morphage::IOError(a.outDir, "exists and is not a directory");
   morphage::SyntheticWrinklePopulation::Options o;
@@ -297,7 +303,7 @@ inline void synthData(const SynthDataArgs& a) {
   extra.set("valley", o.appearance.toJson());
   extra.set("depth_model", "depth = valley.depth * strength * (age - valley.onset_age) / (valley.reference_age - valley.onset_age)");
   extra.set("skin", a.skin.empty() ? std::string("procedural") : a.skin);
-  morphage::writeDirectoryAtomically(a.outDir, [&](const std::string& d) {
+  morphage::writeDirectoryFiles(a.outDir, [&](const std::string& d) {
     const std::size_t S = std::size_t(a.size);
     for (std::size_t i = 0; i < set.faces.size(); ++i) {
       if (progress) morphage::reportProgress(progress, "faces", i, set.faces.size());
@@ -323,19 +329,23 @@ struct DetectArgs {
 };
 
 inline void detect(const DetectArgs& a) {
-  if (lowerExtension(a.out) != ".json") throw morphage::InvalidArgument("--out must be a .json file, got " + a.out);
-  morphage::AtomicFileSet::checkWritable(a.out);
+  if (lowerExtension(a.out) != ".json") throw morphage_cli::OptionError("--out must be a .json file, got " + a.out);
+  morphage::OutputSet::checkWritable(a.out);
   if (!a.overlay.empty()) {
-    if (lowerExtension(a.overlay) != ".png") throw morphage::InvalidArgument("--overlay must be a .png file, got " + a.overlay);
-    morphage::AtomicFileSet::checkWritable(a.overlay);
+    if (lowerExtension(a.overlay) != ".png") throw morphage_cli::OptionError("--overlay must be a .png file, got " + a.overlay);
+    morphage::OutputSet::checkWritable(a.overlay);
   }
-  if (!(a.age >= 0 && a.age <= 150)) throw morphage::InvalidArgument("--age must be in 0..150");
-  if (a.model.empty() && !a.noPrior) throw morphage::InvalidArgument("--model is required unless --no-prior is given");
+  if (!(a.age >= 0 && a.age <= 150)) throw morphage_cli::OptionError("--age must be in 0..150");
+  if (a.model.empty() && !a.noPrior) throw morphage_cli::OptionError("--model is required unless --no-prior is given");
   morphage::WrinkleDetectorOptions o;
   o.threshold = a.threshold;
   o.sigma = a.sigma;
   o.scales = a.scales;
   const morphage::WrinkleDetector det(o);  // checks the options before any reading
+  // From the header, before decoding: the image, its luminance, and per scale the response, angle
+  // and suppression buffers (measured: about 40 bytes a pixel at 4 scales).
+  const FloatImageFileSize in = floatImageFileSize(a.image);
+  requireMemory(in.readBytes + in.samples / 3.0 * (24.0 + 6.0 * double(a.scales)), "wrinkles detect " + a.image);
   const morphage::Image<float> rgb = readFloatImageFile(a.image).image;
   // linear luminance (Rec. 709) of the sRGB texture
   morphage::Image<float> lum(rgb.width(), rgb.height(), 1);
@@ -388,7 +398,7 @@ inline void detect(const DetectArgs& a) {
   for (double n : R.noise) noise.push_back(n);
   extra.set("noise_per_scale", noise);
   extra.set("ridge_threshold", double(det.ridgeThreshold(R)));
-  morphage::AtomicFileSet files;
+  morphage::OutputSet files;
   files.addBytes(a.out, morphage::toJson(morphage::labeledCurvesToJson(set, extra), 1));
   if (!a.overlay.empty()) {
     // grey texture, the thresholded response in blue, the detected curves in green

@@ -35,7 +35,7 @@ void train(const std::string& curves, const std::string& size, double sigmaS, do
                                     std::to_string(set.width) + "x" + std::to_string(set.height));
   if (set.numWrinkles() == 0) throw morphage::InvalidArgument(curves + ": no wrinkles to train on");
   if (points < 2 || points > 100000)
-    throw morphage::InvalidArgument("--points-per-curve must be in 2..100000, got " + std::to_string(points));
+    throw morphage_cli::OptionError("--points-per-curve must be in 2..100000, got " + std::to_string(points));
   if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw morphage::IOError(out, "exists and is not a directory");
   // Occurrence map plus the fast path's buffers, distance/length/region maps, the samples.
@@ -75,7 +75,7 @@ struct SampleArgs {
 std::vector<double> parseAges(const std::string& s) {
   const std::vector<double> out = parseNumbers(s, ',', "--ages", "ages in [0, 150], e.g. 40,60,80");
   for (double a : out)
-    if (a < 0 || a > 150) throw morphage::InvalidArgument("--ages: " + std::to_string(a) + " is not an age in [0, 150]");
+    if (a < 0 || a > 150) throw morphage_cli::OptionError("--ages: " + std::to_string(a) + " is not an age in [0, 150]");
   return out;
 }
 
@@ -91,12 +91,12 @@ morphage::LabeledWrinkle toLabeled(const morphage::RejectionWrinkleSampler::Wrin
 
 void sample(const SampleArgs& a) {
   const bool nested = !a.ages.empty();
-  if (nested == (a.age >= 0)) throw morphage::InvalidArgument("wrinkles sample: give exactly one of --age A or --ages A1,A2,...");
-  if (!nested && (!std::isfinite(a.age) || a.age > 150)) throw morphage::InvalidArgument("--age must be in [0, 150]");
-  if (nested && !a.include.empty()) throw morphage::InvalidArgument("--include goes with --age, not --ages");
-  if (a.maxAttempts < 1) throw morphage::InvalidArgument("--max-attempts must be >= 1, got " + std::to_string(a.maxAttempts));
-  morphage::AtomicFileSet::checkWritable(a.out);
-  if (!a.png.empty()) morphage::AtomicFileSet::checkWritable(a.png);
+  if (nested == (a.age >= 0)) throw morphage_cli::OptionError("wrinkles sample: give exactly one of --age A or --ages A1,A2,...");
+  if (!nested && (!std::isfinite(a.age) || a.age > 150)) throw morphage_cli::OptionError("--age must be in [0, 150]");
+  if (nested && !a.include.empty()) throw morphage_cli::OptionError("--include goes with --age, not --ages");
+  if (a.maxAttempts < 1) throw morphage_cli::OptionError("--max-attempts must be >= 1, got " + std::to_string(a.maxAttempts));
+  morphage::OutputSet::checkWritable(a.out);
+  if (!a.png.empty()) morphage::OutputSet::checkWritable(a.png);
   const std::vector<double> ages = nested ? parseAges(a.ages) : std::vector<double>{a.age};
   const morphage::WrinkleModel model = morphage::loadWrinkleModel(a.model);
   morphage::RejectionWrinkleSampler::Options opt;
@@ -153,7 +153,7 @@ void sample(const SampleArgs& a) {
   sampling.set("nested", nested);
   morphage::JsonValue extra = morphage::JsonValue::object();
   extra.set("sampling", sampling);
-  morphage::AtomicFileSet outputs;  // curves and picture as a unit
+  morphage::OutputSet outputs;  // curves and picture as a unit
   outputs.addBytes(a.out, morphage::toJson(morphage::labeledCurvesToJson(set, extra), 1) + "\n");
   if (!a.png.empty()) {
     morphage::Image<std::uint8_t> img = morphage::ConstellationPicture::densityBackground(model.occurrence);
@@ -219,11 +219,11 @@ void setup(CLI::App& app) {
   g->add_option("--max-age", *maxAge, "oldest age")->capture_default_str();
   g->add_option("--out", *gout, "curves JSON (marked \"synthetic\": true)")->required();
   g->callback([=] {
-    if (*faces < 1 || *faces > 1000000) throw morphage::InvalidArgument("--faces must be in 1..1000000, got " + std::to_string(*faces));
-    if (*gsize < 16 || *gsize > 65536) throw morphage::InvalidArgument("--size must be in 16..65536, got " + std::to_string(*gsize));
+    if (*faces < 1 || *faces > 1000000) throw morphage_cli::OptionError("--faces must be in 1..1000000, got " + std::to_string(*faces));
+    if (*gsize < 16 || *gsize > 65536) throw morphage_cli::OptionError("--size must be in 16..65536, got " + std::to_string(*gsize));
     if (!(*minAge >= 0 && *maxAge <= 150 && *minAge <= *maxAge))
-      throw morphage::InvalidArgument("--min-age/--max-age must satisfy 0 <= min <= max <= 150");
-    morphage::AtomicFileSet::checkWritable(*gout);
+      throw morphage_cli::OptionError("--min-age/--max-age must satisfy 0 <= min <= max <= 150");
+    morphage::OutputSet::checkWritable(*gout);
     morphage::SyntheticCurveGenerator::Options o;
     o.width = o.height = *gsize;
     const morphage::LabeledCurveSet set = morphage::SyntheticCurveGenerator(o).population(*faces, *minAge, *maxAge, *gseed);

@@ -19,10 +19,5 @@ namespace morphage {
 inline constexpr const char* versionString() noexcept { return MORPHAGE_VERSION_STRING; }
 
 // One namespace for the whole library: everything public is `morphage::Name`, internals are in
-// `morphage::detail`. Until 0.2 the io, learn and fitting modules had namespaces of their own;
-// these aliases keep `morphage::io::readOBJ` and the like compiling for one release (deprecated,
-// removed in 0.3).
-namespace io = ::morphage;
-namespace learn = ::morphage;
-namespace fitting = ::morphage;
+// `morphage::detail`.
 }  // namespace morphage

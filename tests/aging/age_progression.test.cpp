@@ -88,10 +88,12 @@ TEST_CASE("AgeProgression reaches the target ages, keeps weight and nests the wr
   for (std::size_t i = 0; i < 3; ++i) {
     const AgeFrame& f = r.frames[i];
     CHECK(f.target == targets[i]);
-    // "predicted" is the age SVR on the output shape: project it again, independently.
+    // "predicted" is the age SVR on the output shape: project it again, independently (in the
+    // model's frame: the output mesh is in the input's).
+    const PointMatrix<double> inModel = r.alignment.toModel.apply(f.mesh.vertices);
     Eigen::VectorXd x(3 * face.vertices.rows());
     for (Eigen::Index v = 0; v < face.vertices.rows(); ++v)
-      for (int c = 0; c < 3; ++c) x(3 * v + c) = f.mesh.vertices(v, c);
+      for (int c = 0; c < 3; ++c) x(3 * v + c) = inModel(v, c);
     const Eigen::VectorXd a = m.shape.coefficients(x);
     CHECK(double(m.attribute("age").shapeSvr.predict(a)) == Approx(f.predicted).margin(1e-6));
     CHECK(std::abs(f.predicted - targets[i]) <= 0.3 + 1e-9);
@@ -112,11 +114,13 @@ TEST_CASE("AgeProgression reaches the target ages, keeps weight and nests the wr
       CHECK(diff > 0);
     }
   }
-  // The output keeps what the model cannot represent: output - input lies in the model's span.
+  // The output keeps what the model cannot represent: output - input lies in the model's span
+  // (in the model's frame).
   const Eigen::Index n = face.vertices.rows();
+  const PointMatrix<double> outM = r.alignment.toModel.apply(r.frames[2].mesh.vertices), inM = r.alignment.toModel.apply(face.vertices);
   Eigen::VectorXd d(3 * n);
   for (Eigen::Index v = 0; v < n; ++v)
-    for (int c = 0; c < 3; ++c) d(3 * v + c) = r.frames[2].mesh.vertices(v, c) - face.vertices(v, c);
+    for (int c = 0; c < 3; ++c) d(3 * v + c) = outM(v, c) - inM(v, c);
   const Eigen::VectorXd inSpan = m.shape.basis() * (m.shape.basis().transpose() * d);
   CHECK((d - inSpan).norm() <= 1e-8 * (1 + d.norm()));
   CHECK(d.norm() > 0.1);  // and it moved
@@ -291,4 +295,95 @@ TEST_CASE("AgeProgression and AgingModel reject bad input by name", "[aging]") {
   writeOBJ(pop + "/meshes/p002.obj", cut);
   CHECK_THROWS_WITH(buildAgingModel(pop, tmpPath("aging_model_bad")), Catch::Contains("p002.obj") && Catch::Contains("400 vertices"));
   CHECK_FALSE(fs::exists(tmpPath("aging_model_bad")));
+}
+
+TEST_CASE("AgeProgression: a face in any frame and units ages the same and comes back in its frame", "[aging][frames]") {
+  const AgingModel& m = agingTestModel();
+  const TriangleMesh<double> face = readOBJ<double>(tmpPath("aging_pop/meshes/p012.obj"));
+  const Image<std::uint8_t> tex = readImage(tmpPath("aging_pop/textures/p012.png"));
+  // The same face in millimetres (the model is in cm), turned 40 degrees about a tilted axis and
+  // moved: as a scan from another device would arrive.
+  SimilarityTransform<double> T;
+  T.scale = 10.0;
+  T.rotation = Eigen::AngleAxisd(40.0 * kPi / 180.0, Eigen::Vector3d(0.3, 1.0, -0.2).normalized()).toRotationMatrix();
+  T.translation = Eigen::Vector3d(120.0, -35.0, 800.0);
+  TriangleMesh<double> moved = face;
+  moved.vertices = T.apply(face.vertices);
+  const AgeProgressionOptions o = agingSmallOptions();
+  const AgeProgression job(m, o);
+  const AgeProgressionResult a = job.run(face, &tex, 30.0, {60});
+  const AgeProgressionResult b = job.run(moved, &tex, 30.0, {60});
+  // The alignment found is the inverse of T (up to the face's own small offset from the mean).
+  const FaceAlignment& fb = b.alignment;
+  CHECK(std::abs(fb.toModel.scale * T.scale - a.alignment.toModel.scale) < 1e-9);
+  CHECK(((fb.toModel.rotation * T.rotation) - a.alignment.toModel.rotation).norm() < 1e-9);
+  CHECK(std::abs(fb.rmsRelative - a.alignment.rmsRelative) < 1e-9);
+  CHECK(std::abs(fb.mahalanobis - a.alignment.mahalanobis) < 1e-6);
+  CHECK(fb.plausible);
+  // The aged mesh comes back in the input's frame: T of the unmoved result.
+  const PointMatrix<double> expected = T.apply(a.frames[0].mesh.vertices);
+  CHECK((b.frames[0].mesh.vertices - expected).cwiseAbs().maxCoeff() < 1e-6 * T.scale);
+  CHECK(std::abs(a.frames[0].predicted - b.frames[0].predicted) < 1e-6);
+  // Renders are made in the model's frame: they do not depend on the input's frame.
+  const auto& ra = a.frames[0].render.pixels();
+  const auto& rb = b.frames[0].render.pixels();
+  REQUIRE(ra.size() == rb.size());
+  std::size_t differing = 0;
+  for (std::size_t k = 0; k < ra.size(); ++k) differing += std::abs(int(ra[k]) - int(rb[k])) > 2;
+  CHECK(double(differing) / double(ra.size()) < 0.002);
+  // Normal maps turn with the mesh; the displacement is a length in the input's units.
+  const Eigen::Vector3f na(a.frames[0].normals[0].data() + 3 * (64 * 128 + 64));
+  const Eigen::Vector3f nb(b.frames[0].normals[0].data() + 3 * (64 * 128 + 64));
+  CHECK((T.rotation.cast<float>() * na - nb).norm() < 1e-4f);
+  float da = 0, db = 0;
+  for (float v : a.frames[0].displacement.pixels()) da = std::max(da, std::abs(v));
+  for (float v : b.frames[0].displacement.pixels()) db = std::max(db, std::abs(v));
+  CHECK(da > 0);
+  CHECK(std::abs(db - 10.0f * da) < 1e-3f * db);
+}
+
+TEST_CASE("AgeProgression refuses a face that does not fit, names the figure, and --force runs it", "[aging][frames]") {
+  const AgingModel& m = agingTestModel();
+  const TriangleMesh<double> face = readOBJ<double>(tmpPath("aging_pop/meshes/p012.obj"));
+  const auto message = [&](const TriangleMesh<double>& f, AgeProgressionOptions o) {
+    try {
+      AgeProgression(m, o).checkInputs(f, {60});
+    } catch (const ImplausibleFace& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK(message(face, agingSmallOptions()).empty());
+  // Out of correspondence: the vertices shuffled (what an unregistered scan amounts to).
+  TriangleMesh<double> shuffled = face;
+  std::vector<Eigen::Index> perm(std::size_t(face.vertices.rows()));
+  std::iota(perm.begin(), perm.end(), Eigen::Index(0));
+  Random rng(3);
+  for (std::size_t i = perm.size() - 1; i > 0; --i) std::swap(perm[i], perm[std::size_t(rng.uniformInt(std::uint64_t(i + 1)))]);
+  for (Eigen::Index i = 0; i < face.vertices.rows(); ++i) shuffled.vertices.row(i) = face.vertices.row(perm[std::size_t(i)]);
+  const std::string rms = message(shuffled, agingSmallOptions());
+  INFO(rms);
+  CHECK(rms.find("% of the mean face's diagonal") != std::string::npos);
+  CHECK(rms.find("limit 5%") != std::string::npos);
+  // In correspondence but far outside the population: 4 standard deviations along every mode
+  // (the alignment may absorb a mode that is nearly a similarity, not all of them).
+  const Eigen::VectorXd alpha = Eigen::VectorXd::Constant(m.shape.numComponents(), 4.0);
+  TriangleMesh<double> extreme = face;
+  const Eigen::VectorXd x = m.shape.instance(alpha);
+  extreme.vertices = Eigen::Map<const PointMatrix<double>>(x.data(), face.vertices.rows(), 3);
+  const std::string maha = message(extreme, agingSmallOptions());
+  INFO(maha);
+  CHECK(maha.find("Mahalanobis distance") != std::string::npos);
+  CHECK(maha.find("degrees of freedom") != std::string::npos);
+  AgeProgressionOptions forced = agingSmallOptions();
+  forced.force = true;
+  std::vector<std::string> warnings;
+  CHECK_NOTHROW(AgeProgression(m, forced).checkInputs(extreme, {60}, &warnings));
+  REQUIRE(warnings.size() == 1);
+  CHECK(warnings[0].rfind("forced: ", 0) == 0);
+  // The threshold is the chi-square quantile: for k degrees of freedom about sqrt(k) + 2.6.
+  const FaceAlignment fa = AgeProgression(m, agingSmallOptions()).alignFace(face);
+  const double k = double(m.shape.numComponents());
+  CHECK(fa.mahalanobisThreshold > std::sqrt(k) + 1.5);
+  CHECK(fa.mahalanobisThreshold < std::sqrt(k) + 4.0);
 }

@@ -6,6 +6,8 @@
 #include <morphage/io/npy.hpp>
 #include <morphage/io/obj.hpp>
 
+#include <Eigen/Geometry>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -79,9 +81,23 @@ TEST_CASE("morphage age writes every output and a truthful report", "[aging][cli
     for (int id : prev) CHECK(std::find(ids.begin(), ids.end(), id) != ids.end());
     prev = ids;
   }
-  // The age SVR of the model, run by the other commands on the output mesh, gives "predicted".
+  // The age SVR of the model, run by the other commands on the output mesh moved into the
+  // model's frame by the report's alignment, gives "predicted".
   const std::string S = out + "/stack.npy", X = out + "/alpha.npy", P = out + "/pred.npy";
-  REQUIRE(run(cli() + " -q mesh stack --meshes " + out + "/age_75.obj --out " + S) == 0);
+  {
+    const morphage::JsonValue& al = rep.at("alignment");
+    const double scale = al.at("scale").asDouble();
+    Eigen::Matrix3d R;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R(r, c) = al.at("rotation")[std::size_t(r)][std::size_t(c)].asDouble();
+    const std::vector<double> t = al.at("translation").asDoubles(3);
+    auto aged = morphage::readOBJ<double>(out + "/age_75.obj");
+    for (Eigen::Index v = 0; v < aged.vertices.rows(); ++v)
+      aged.vertices.row(v) = (scale * R * aged.vertices.row(v).transpose() + Eigen::Vector3d(t[0], t[1], t[2])).transpose();
+    aged.textureFile.clear();
+    morphage::writeOBJ(out + "/age_75_model_frame.obj", aged);
+  }
+  REQUIRE(run(cli() + " -q mesh stack --meshes " + out + "/age_75_model_frame.obj --out " + S) == 0);
   REQUIRE(run(cli() + " -q pca project --model " + agingCliModel() + "/shape.h5 --group shape --samples " + S + " --out " + X) == 0);
   REQUIRE(run(cli() + " -q svr predict --model " + agingCliModel() + "/svr/shape_age.model --x " + X + " --out " + P) == 0);
   const Eigen::VectorXd pred = morphage::readNpyVector<double>(P);
@@ -208,4 +224,77 @@ TEST_CASE("morphage face-from-skull reconstructs the held-out face and follows a
   CHECK(run(cli() + " face-from-skull --model " + model + " --skull " + pop + "/demo_skull.obj --set height=+3 --out " + out + " 2>" + log) != 0);
   CHECK_THAT(agingCliRead(log), Catch::Contains("height"));
   CHECK_FALSE(fs::exists(out));
+}
+
+TEST_CASE("morphage age --scan carries the aging onto a scan in another frame and units", "[aging][cli][scan]") {
+  if (!morphage_test::havePeer("python:scipy")) return;
+  agingCliModel();
+  const std::string pop = tmpPath("cli_aging_pop"), dir = tmpPath("cli_aging_scan");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // The "scan": the demo face in mm, turned and moved, plus a second sheet 40 cm behind it (the
+  // back of a head, far from the template); landmarks at seven template vertices.
+  const morphage::TriangleMesh<double> face = morphage::readOBJ<double>(pop + "/demo_face.obj");
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(2.0, Eigen::Vector3d(0.2, -1.0, 0.4).normalized()).toRotationMatrix();
+  const Eigen::Vector3d t(310.0, -42.0, 1250.0);
+  const auto toScan = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(10.0 * (R * p) + t); };
+  const Eigen::Index n = face.vertices.rows();
+  morphage::TriangleMesh<double> scan;
+  scan.vertices.resize(2 * n, 3);
+  scan.faces.resize(2 * face.faces.rows(), 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = face.vertices.row(i).transpose();
+    scan.vertices.row(i) = toScan(p).transpose();
+    scan.vertices.row(n + i) = toScan(p - Eigen::Vector3d(0, 0, 40.0)).transpose();
+  }
+  for (Eigen::Index f = 0; f < face.faces.rows(); ++f) {
+    scan.faces.row(f) = face.faces.row(f);
+    scan.faces.row(face.faces.rows() + f) = face.faces.row(f).array() + std::int32_t(n);
+  }
+  morphage::writeOBJ(dir + "/scan.obj", scan);
+  std::ofstream lm(dir + "/landmarks.txt");
+  for (int v : {1, 33, 263, 61, 291, 133, 362}) {
+    const Eigen::Vector3d q = toScan(face.vertices.row(v).transpose());
+    lm << v << " " << q.x() << " " << q.y() << " " << q.z() << "\n";
+  }
+  lm.close();
+  const std::string common = cli() + " -q age --model " + agingCliModel() + " --size 128 --render-size 96 --seed 3 --age 30 --to 70 ";
+  REQUIRE(run(common + "--scan " + dir + "/scan.obj --landmarks " + dir + "/landmarks.txt --out-dir " + dir + "/out") == 0);
+  // The same face given directly (in the model's frame): the reference.
+  REQUIRE(run(common + "--face " + pop + "/demo_face.obj --out-dir " + dir + "/ref") == 0);
+  const auto aged = morphage::readOBJ<double>(dir + "/out/scan_age_70.obj");
+  REQUIRE(aged.vertices.rows() == scan.vertices.rows());
+  REQUIRE(aged.faces.rows() == scan.faces.rows());
+  // The far sheet is untouched, bit for bit.
+  std::size_t changedFar = 0;
+  for (Eigen::Index i = n; i < 2 * n; ++i) changedFar += (aged.vertices.row(i).array() != scan.vertices.row(i).array()).any();
+  CHECK(changedFar == 0);
+  // The face region moves as the reference aged face does (mapped into the scan's frame), within
+  // a few percent of the change where the template's interior is (the registration is not exact).
+  const auto ref = morphage::readOBJ<double>(dir + "/ref/age_70.obj");
+  double changeNorm = 0, errorNorm = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d refChange = 10.0 * R * (ref.vertices.row(i) - face.vertices.row(i)).transpose();
+    const Eigen::Vector3d scanChange = (aged.vertices.row(i) - scan.vertices.row(i)).transpose();
+    changeNorm += refChange.squaredNorm();
+    errorNorm += (scanChange - refChange).squaredNorm();
+  }
+  REQUIRE(changeNorm > 0);
+  CHECK(std::sqrt(errorNorm / changeNorm) < 0.2);
+  const morphage::JsonValue rep = morphage::readJsonFile(dir + "/out/report.json");
+  CHECK(std::abs(rep.at("alignment").at("scale").asDouble() - 0.1) < 0.01);
+  CHECK(rep.at("scan").at("affected_vertices").asInt() > int(n / 2));
+  CHECK(fs::exists(dir + "/out/registration.obj"));
+  CHECK(morphage::readJsonFile(dir + "/out/registration.json").at("computed").asBool());
+  CHECK(fs::exists(dir + "/out/scan_age_70_render.png"));
+  // Bad input: a landmark index the template lacks, landmarks in other units, nothing written.
+  std::ofstream bad(dir + "/bad.txt");
+  bad << "99999 0 0 0\n1 0 0 0\n2 0 0 0\n";
+  bad.close();
+  CHECK(run(common + "--scan " + dir + "/scan.obj --landmarks " + dir + "/bad.txt --out-dir " + dir + "/bad 2>/dev/null") == 256);
+  std::ofstream far(dir + "/far.txt");
+  for (int v : {1, 33, 263}) far << v << " " << face.vertices(v, 0) << " " << face.vertices(v, 1) << " " << face.vertices(v, 2) << "\n";
+  far.close();
+  CHECK(run(common + "--scan " + dir + "/scan.obj --landmarks " + dir + "/far.txt --out-dir " + dir + "/bad 2>/dev/null") == 256);
+  CHECK_FALSE(fs::exists(dir + "/bad"));
 }

@@ -4,7 +4,7 @@
 #include <morphage/io/npy.hpp>
 #include <morphage/registration/mean_curvature_flow.hpp>
 
-#include <nlohmann/json.hpp>
+#include <morphage/io/json.hpp>
 
 #include <fstream>
 #include <string>
@@ -49,11 +49,10 @@ TEST_CASE("morphage nicp: template topology and UVs kept, warped scan registered
     INFO(target << ": mean error " << 100 * err / diag << "% of the diagonal");
     CHECK(err < 0.005 * diag);
     CHECK(regtest::flippedTriangles(out.vertices, truth.vertices, templ.faces) == 0);
-    std::ifstream rj(tmpPath("nicp_report.json"));
-    const auto j = nlohmann::json::parse(rj);
-    CHECK(j["levels"].size() == 8);
-    CHECK(j["levels"][0]["stiffness"].get<double>() == 50.0);
-    CHECK(j["levels"][7]["landmark_weight"].get<double>() == 0.0);
+    const morphage::JsonValue j = morphage::readJsonFile(tmpPath("nicp_report.json"));
+    CHECK(j.at("levels").size() == 8);
+    CHECK(j.at("levels")[0].at("stiffness").asDouble() == 50.0);
+    CHECK(j.at("levels")[7].at("landmark_weight").asDouble() == 0.0);
   }
   // bad input: an index outside the template, a bad stiffness list
   {
@@ -107,15 +106,13 @@ TEST_CASE("morphage smooth-depth and fit-sphere", "[registration][cli]") {
   }
   writeNpy(tmpPath("points.npy"), P.data(), {200, 3});
   REQUIRE(run("\"" + cli() + "\" fit-sphere --points " + tmpPath("points.npy") + " --out " + tmpPath("sphere.json") + " 2>/dev/null") == 0);
-  std::ifstream sj(tmpPath("sphere.json"));
-  const auto j = nlohmann::json::parse(sj);
-  CHECK(j["radius"].get<double>() == Approx(12.0).epsilon(1e-9));
-  CHECK(j["center"][0].get<double>() == Approx(1.0).epsilon(1e-9));
-  CHECK(j["center"][2].get<double>() == Approx(3.0).epsilon(1e-9));
+  const morphage::JsonValue j = morphage::readJsonFile(tmpPath("sphere.json"));
+  CHECK(j.at("radius").asDouble() == Approx(12.0).epsilon(1e-9));
+  CHECK(j.at("center")[0].asDouble() == Approx(1.0).epsilon(1e-9));
+  CHECK(j.at("center")[2].asDouble() == Approx(3.0).epsilon(1e-9));
   CHECK(j.contains("iterations"));
   CHECK(j.contains("residual"));
   REQUIRE(run("\"" + cli() + "\" fit-sphere --points " + tmpPath("points.npy") + " --radius 15 --weight 1e8 --out " + tmpPath("sphere2.json") +
               " 2>/dev/null") == 0);
-  std::ifstream sj2(tmpPath("sphere2.json"));
-  CHECK(nlohmann::json::parse(sj2)["radius"].get<double>() == Approx(15.0).epsilon(1e-3));
+  CHECK(morphage::readJsonFile(tmpPath("sphere2.json")).at("radius").asDouble() == Approx(15.0).epsilon(1e-3));
 }

@@ -1,8 +1,8 @@
 // The library conforms to its architecture (docs/architecture.md): modules sit on floors, a
 // module includes only modules on lower floors (never a sibling on its own floor), no header
 // reaches into another module's detail/, the module graph has no cycle, and its longest include
-// chain is at most five modules. Scans every public header's #include lines. Deprecated
-// forwarding headers at the 0.1 paths are left out: they exist to be removed.
+// chain is at most five modules, and no header is a mere forwarder (20 lines or fewer that only
+// include another header). Scans every public header's #include lines.
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -27,6 +27,9 @@ const std::map<std::string, int>& floors() {
       {"io", 2},       {"model", 2},        {"learn", 2},
       {"fitting", 3},  {"registration", 3}, {"capture", 3},  {"wrinkle", 3}, {"render", 3},
       {"aging", 4},    {"synth", 4},
+      // The model's file formats sit one floor above the model: they need io's NPY and JSON
+      // (io and model share floor 2), and nothing below aging needs them.
+      {"model/io", 3},
   };
   return f;
 }
@@ -37,6 +40,12 @@ struct Include {
 };
 
 // "#include <morphage/io/detail/x.hpp>" -> {"io", true}; config.hpp and other files -> {"", false}.
+/// The module of a path below include/morphage/: its folder, or "model/io" for the model's formats.
+std::string moduleOf(const std::string& rel) {
+  if (rel.rfind("model/io/", 0) == 0) return "model/io";
+  return rel.substr(0, rel.find('/'));
+}
+
 Include parseInclude(const std::string& line) {
   std::size_t p = line.find_first_not_of(" \t");
   if (p == std::string::npos || line[p] != '#') return {};
@@ -51,15 +60,23 @@ Include parseInclude(const std::string& line) {
   const std::string path = line.substr(b, e - b);
   const std::size_t slash = path.find('/');
   if (slash == std::string::npos) return {};  // config.hpp, morphage.hpp
-  return {path.substr(0, slash), path.find("/detail/") != std::string::npos};
+  return {moduleOf(path), path.find("/detail/") != std::string::npos};
 }
 
-bool isDeprecatedForwarder(const fs::path& file) {
+/// A header of at most 20 lines whose only code is #include / #pragma lines: it forwards to
+/// another header and draws a false arrow in the module graph.
+bool isForwarder(const fs::path& file) {
   std::ifstream in(file);
   std::string line;
-  for (int i = 0; i < 4 && std::getline(in, line); ++i)
-    if (line.find("Deprecated forwarding header") != std::string::npos) return true;
-  return false;
+  int lines = 0, includes = 0, code = 0;
+  while (std::getline(in, line)) {
+    ++lines;
+    const std::size_t b = line.find_first_not_of(" \t");
+    if (b == std::string::npos || line.compare(b, 2, "//") == 0) continue;
+    if (line.compare(b, 8, "#include") == 0) ++includes;
+    else if (line.compare(b, 7, "#pragma") != 0 && line.compare(b, 3, "#if") != 0 && line.compare(b, 6, "#endif") != 0) ++code;
+  }
+  return lines <= 20 && includes > 0 && code == 0;
 }
 
 struct Graph {
@@ -74,8 +91,8 @@ Graph scan(const fs::path& root, std::vector<std::string>& problems) {
     const std::string rel = fs::relative(entry.path(), root).generic_string();
     const auto slash = rel.find('/');
     if (slash == std::string::npos) continue;  // config.hpp, the umbrella morphage.hpp
-    if (isDeprecatedForwarder(entry.path())) continue;
-    const std::string mod = rel.substr(0, slash);
+    if (isForwarder(entry.path())) problems.push_back("morphage/" + rel + ": a forwarding header (it only includes another); include the real one");
+    const std::string mod = moduleOf(rel);
     ++g.headers;
     g.edges[mod];
     if (!floors().count(mod)) problems.push_back("morphage/" + rel + ": folder '" + mod + "' has no floor in the table");

@@ -24,11 +24,6 @@ TEST_CASE("morphage.hpp includes every public header", "[conformance][umbrella]"
     if (rel == "morphage/morphage.hpp" || rel.find("hdf5") != std::string::npos ||
         rel.find("bfm2009") != std::string::npos)
       continue;
-    {
-      std::ifstream h(e.path());
-      std::string head((std::istreambuf_iterator<char>(h)), std::istreambuf_iterator<char>());
-      if (head.find("Deprecated forwarding header") != std::string::npos) continue;  // 0.1 paths
-    }
     ++headers;
     INFO(rel << " is missing from morphage.hpp: run scripts/tools/gen_umbrella.sh");
     CHECK(listed.count(rel) == 1);

@@ -4,7 +4,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   return()
 endif()
-foreach(fmt obj ply off npy image)
+foreach(fmt obj ply off npy image json inr libsvm landmarks cameras lights scene hdr curves model_dirs)
   add_executable(fuzz_${fmt} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${fmt}.cpp)
   target_link_libraries(fuzz_${fmt} PRIVATE morphage::morphage)
   target_compile_options(fuzz_${fmt} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)

@@ -111,9 +111,9 @@ TEST_CASE("wrinkle model directory: save, load, same sampler input; a failed sav
   CHECK(morphage::readJsonFile(dir + "/meta.json").at("faces").asInt() == int(set.faces.size()));
 
   // A save that fails half-way (a bad extra member is refused before anything is written; a
-  // throwing writer inside writeDirectoryAtomically) leaves the old directory untouched.
+  // throwing writer inside writeDirectoryFiles) leaves the old directory untouched.
   CHECK_THROWS_AS(morphage::saveWrinkleModel(dir, model, morphage::JsonValue(3.0)), morphage::InvalidArgument);
-  CHECK_THROWS_AS(morphage::writeDirectoryAtomically(dir,
+  CHECK_THROWS_AS(morphage::writeDirectoryFiles(dir,
                                                      [](const std::string& tmp) {
                                                        std::ofstream(tmp + "/meta.json") << "{}";
                                                        throw morphage::IOError(tmp, "disk full (simulated)");

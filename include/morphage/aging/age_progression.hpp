@@ -26,6 +26,16 @@
 ///     displacement D_c (wrinkle/wrinkle_appearance.hpp) applied along the normal and the
 ///     normal map of each displaced geometry map computed by eq. 5.16; texels without a normal
 ///     take their nearest defined texel's, so texture filtering at seams sees no zeros.
+/// Frames: the input face may come in any frame and units. Before projection it is aligned to the
+/// model's mean shape by the least-squares similarity (rotation, uniform scale, translation;
+/// Umeyama) over all vertices; the projection, the fits, the maps and the renders happen in the
+/// model's frame (so renders do not depend on the input's frame), and every mesh, normal map and
+/// displacement map goes back to the input's frame and units. A face that does not fit is
+/// refused (ImplausibleFace) unless `force`: an aligned RMS distance to the mean above
+/// `maxAlignmentRms` of the mean shape's bounding-box diagonal (a face not in correspondence, or
+/// not a face), or a Mahalanobis distance of its standardised shape coefficients above the
+/// square root of the chi-square quantile `plausibilityQuantile` with k (the number of
+/// components) degrees of freedom (Wilson-Hilferty approximation).
 /// Deterministic for a seed at any thread count.
 #pragma once
 
@@ -54,6 +64,7 @@
 #include "morphage/geometry/normals.hpp"
 #include "morphage/image/image.hpp"
 #include "morphage/image/image_quilting.hpp"
+#include "morphage/registration/rigid_alignment.hpp"
 #include "morphage/render/camera.hpp"
 #include "morphage/render/scene_renderer.hpp"
 #include "morphage/render/texture_sampler.hpp"
@@ -63,17 +74,43 @@
 
 namespace morphage {
 
-/// Settings of an age progression.
+/// A face the model cannot age faithfully (see the file comment): the message names the figure
+/// and its limit.
+class ImplausibleFace : public InvalidArgument {
+public:
+  using InvalidArgument::InvalidArgument;
+};
+
+/// How the input face sits against the model (see the file comment).
+struct FaceAlignment {
+  SimilarityTransform<double> toModel;  ///< x_model = scale R x_input + t
+  double rms = 0;                       ///< RMS vertex distance to the mean after alignment, model units
+  double rmsRelative = 0;               ///< rms / the mean shape's bounding-box diagonal
+  double rmsLimit = 0;                  ///< the relative limit applied
+  double mahalanobis = 0;               ///< norm of the standardised shape coefficients
+  double mahalanobisThreshold = 0;      ///< sqrt of the chi-square quantile (k degrees of freedom)
+  bool plausible = true;                ///< both within their limits
+
+  /// x_input = R^T (x_model - t) / scale, for every row.
+  PointMatrix<double> toInput(const PointMatrix<double>& P) const {
+    PointMatrix<double> out(P.rows(), 3);
+    const Eigen::Matrix3d Rt = toModel.rotation.transpose();
+    for (Eigen::Index i = 0; i < P.rows(); ++i)
+      out.row(i) = (Rt * (Eigen::Vector3d(P.row(i).transpose()) - toModel.translation) / toModel.scale).transpose();
+    return out;
+  }
+};
+
 /// One aged face.
 struct AgeFrame {
   double target = 0;                        ///< requested age (after clamping)
   double predicted = 0;                     ///< the age SVR on the output shape
   std::map<std::string, double> attributes; ///< every attribute's SVR prediction on the output
   std::map<std::string, double> colorAttributes;  ///< colour-model predictions (when present)
-  TriangleMesh<double> mesh;                ///< aged shape, template faces and UVs
+  TriangleMesh<double> mesh;                ///< aged shape in the input's frame and units, template faces and UVs
   Image<std::uint8_t> texture;              ///< S x S RGB, sRGB
-  Image<float> displacement;                ///< S x S x 3 (r, g, b), model units
-  std::array<Image<float>, 3> normals;      ///< S x S x 3 each: the r, g, b normal maps
+  Image<float> displacement;                ///< S x S x 3 (r, g, b), the input's units
+  std::array<Image<float>, 3> normals;      ///< S x S x 3 each: the r, g, b object-space normal maps, input frame
   Image<std::uint8_t> render, shading;      ///< renderSize^2 RGB, sRGB
   std::vector<int> wrinkleIds;              ///< indices into the oldest constellation
   double expectedWrinkles = 0;              ///< the count model's mean m(a)
@@ -93,6 +130,9 @@ struct AgeProgressionOptions {
   double identityWeight = 0.1;    ///< lambda_id on the standardised coefficients
   double ageTolerance = 0.3;      ///< years
   double keepTolerance = 0.005;   ///< fraction of an attribute's range
+  double maxAlignmentRms = 0.05;        ///< refuse above this aligned RMS / diagonal of the mean shape
+  double plausibilityQuantile = 0.9999; ///< refuse a Mahalanobis distance above this chi-square quantile
+  bool force = false;                   ///< run an implausible face anyway (a warning instead)
   ProgressCallback progress;
   /// When set (not owned): wrinkles are drawn with this learned segment appearance (thesis
   /// 5.5.4-5.5.5, `wrinkles appearance`) instead of the model's parametric groove: its shape
@@ -114,6 +154,10 @@ struct AgeProgressionOptions {
     if (!(sigma >= 0 && sigma <= 1)) throw InvalidArgument("AgeProgression: sigma must be in [0, 1], got " + std::to_string(sigma));
     if (!(identityWeight >= 0 && std::isfinite(identityWeight))) throw InvalidArgument("AgeProgression: identity weight must be >= 0");
     if (!(ageTolerance > 0 && keepTolerance > 0)) throw InvalidArgument("AgeProgression: tolerances must be > 0");
+    if (!(maxAlignmentRms > 0 && maxAlignmentRms <= 1))
+      throw InvalidArgument("AgeProgression: the alignment limit must be in (0, 1], got " + std::to_string(maxAlignmentRms));
+    if (!(plausibilityQuantile > 0.5 && plausibilityQuantile < 1))
+      throw InvalidArgument("AgeProgression: the plausibility quantile must be in (0.5, 1), got " + std::to_string(plausibilityQuantile));
     if (learnedAppearance) {
       if (learnedAppearance->textureWidth() != learnedAppearance->textureHeight())
         throw InvalidArgument("AgeProgression: the learned appearance was trained on " + std::to_string(learnedAppearance->textureWidth()) +
@@ -134,6 +178,7 @@ struct AgeProgressionResult {
   std::vector<AgeFrame> frames;                   ///< in the order of the targets
   std::vector<std::string> warnings;
   int sampledWrinkles = 0;                        ///< size of the oldest constellation
+  FaceAlignment alignment;                        ///< the input's frame against the model's
 };
 
 /// Age progression with a loaded AgingModel (see the file comment).
@@ -147,11 +192,19 @@ class AgeProgression {
   /// Returns the targets as they will be used (clamped under clampAges) and fills warnings.
   std::vector<double> checkInputs(const TriangleMesh<double>& face, const std::vector<double>& targets,
                                   std::vector<std::string>* warnings = nullptr) const {
-    const Eigen::Index nv = model_.numVertices();
-    if (face.vertices.rows() != nv)
-      throw InvalidArgument("face has " + std::to_string(face.vertices.rows()) + " vertices, the model's template has " +
-                            std::to_string(nv) + ": register the face onto the template first (morphage nicp)");
-    requireFinite(face.vertices, "face vertices");
+    const FaceAlignment fa = alignFace(face);
+    if (!fa.plausible) {
+      std::string why;
+      if (fa.rmsRelative > fa.rmsLimit)
+        why = "after the best similarity alignment its vertices lie " + fmt(100 * fa.rmsRelative) + "% of the mean face's diagonal from the mean (RMS; limit " +
+              fmt(100 * fa.rmsLimit) + "%): it is not in correspondence with the template (register it first, morphage nicp)";
+      else
+        why = "its shape coefficients lie at Mahalanobis distance " + fmt(fa.mahalanobis) + " from the mean (limit " + fmt(fa.mahalanobisThreshold) +
+              ", the chi-square " + fmt(opt_.plausibilityQuantile) + " quantile with " + std::to_string(model_.shape.numComponents()) +
+              " degrees of freedom): the model cannot represent this face";
+      if (!opt_.force) throw ImplausibleFace("face does not fit the model: " + why + " (--force runs it anyway)");
+      if (warnings) warnings->push_back("forced: " + why);
+    }
     if (targets.empty()) throw InvalidArgument("no target ages");
     const AgingAttribute& age = model_.attribute("age");
     std::vector<double> out;
@@ -171,7 +224,66 @@ class AgeProgression {
     return out;
   }
 
-  /// Ages `face` (in the model's correspondence) with an optional texture in the template's UV
+  /// The similarity that maps `face` (in the model's correspondence, any frame and units) onto
+  /// the model's mean shape, with its residual and the face's Mahalanobis distance.
+  FaceAlignment alignFace(const TriangleMesh<double>& face) const {
+    const Eigen::Index nv = model_.numVertices();
+    if (face.vertices.rows() != nv)
+      throw InvalidArgument("face has " + std::to_string(face.vertices.rows()) + " vertices, the model's template has " +
+                            std::to_string(nv) + ": register the face onto the template first (morphage nicp)");
+    requireFinite(face.vertices, "face vertices");
+    const PointMatrix<double> mean = unflatten(model_.shape.mean().template cast<double>());
+    FaceAlignment fa;
+    fa.toModel = umeyamaTransform<double>(face.vertices, mean, true);
+    if (!(fa.toModel.scale > 0) || !std::isfinite(fa.toModel.scale))
+      throw ImplausibleFace("face: its vertices do not span a shape (all at one point?)");
+    const PointMatrix<double> aligned = fa.toModel.apply(face.vertices);
+    Eigen::AlignedBox3d box;
+    for (Eigen::Index i = 0; i < nv; ++i) box.extend(Eigen::Vector3d(mean.row(i).transpose()));
+    fa.rms = std::sqrt((aligned - mean).rowwise().squaredNorm().mean());
+    fa.rmsRelative = fa.rms / std::max(box.diagonal().norm(), 1e-300);
+    fa.rmsLimit = opt_.maxAlignmentRms;
+    fa.mahalanobis = model_.shape.mahalanobisDistance(flatten(aligned));
+    const double k = double(std::max<Eigen::Index>(1, model_.shape.numComponents()));
+    const double z = inverseNormal(opt_.plausibilityQuantile), h = 2.0 / (9.0 * k);
+    fa.mahalanobisThreshold = std::sqrt(k * std::pow(std::max(0.0, 1.0 - h + z * std::sqrt(h)), 3.0));
+    fa.plausible = fa.rmsRelative <= fa.rmsLimit && fa.mahalanobis <= fa.mahalanobisThreshold;
+    return fa;
+  }
+
+  /// The S x S start texture (sRGB) the progression ages: `texture` (in the template's UV
+  /// layout) resampled, or the model's mean texture when none is given.
+  Image<std::uint8_t> startTexture(const Image<std::uint8_t>* texture) const { return toBytes(baseTexture(texture, opt_.mapSize)); }
+
+  /// The camera of the renders (the model's view direction and up), framed on `box` (model frame).
+  Camera viewCamera(const Eigen::AlignedBox3d& box) const {
+    const int R = opt_.renderSize;
+    return Camera::lookAt(-model_.viewDirection, Eigen::Vector3d::Zero(), model_.viewUp, 25.0, R, R).fitToBox(box, model_.viewDirection, 0.04);
+  }
+
+  /// Renders any mesh given in the model's frame (a scan moved there by FaceAlignment::toModel)
+  /// with the renders' lights: with `texture` (sRGB, in the mesh's UVs) when given, else its
+  /// vertex colours (sRGB in [0, 1]) when it has them, else grey; its own vertex normals.
+  Image<std::uint8_t> renderMesh(const TriangleMesh<double>& mesh, const Image<std::uint8_t>* texture, const Camera& cam) const {
+    RenderSurface surf;
+    std::optional<TextureSampler> albedo;
+    if (texture && !texture->empty()) {
+      if (!mesh.hasUVs()) throw InvalidArgument("AgeProgression::renderMesh: a texture needs the mesh's UVs");
+      albedo.emplace(TextureSampler::fromImage(texture->view(), true));
+      surf.texture = &*albedo;
+      surf.uvs = mesh.uvs;
+      surf.uvFaces = mesh.uvFaces;
+    } else if (mesh.colors.rows() == mesh.vertices.rows() && mesh.colors.rows() > 0) {
+      surf.vertexColors.resize(mesh.colors.rows(), 3);
+      for (Eigen::Index i = 0; i < mesh.colors.rows(); ++i)
+        for (int c = 0; c < 3; ++c) surf.vertexColors(i, c) = srgbToLinear(std::clamp(float(mesh.colors(i, c)), 0.0f, 1.0f));
+    }
+    Image<std::uint8_t> render;
+    renderSurface(mesh.vertices, mesh.faces, surf, cam, render, nullptr);
+    return render;
+  }
+
+  /// Ages `face` (in the model's correspondence, in any frame) with an optional texture in the template's UV
   /// domain (8-bit, 1, 3 or 4 channels) from `startAge` (estimated when empty) to `targets`.
   AgeProgressionResult run(const TriangleMesh<double>& face, const Image<std::uint8_t>* texture,
                            std::optional<double> startAge, const std::vector<double>& targetsIn) const {
@@ -185,7 +297,9 @@ class AgeProgression {
     step("prepare");
 
     const Eigen::Index nv = model_.numVertices();
-    const Eigen::VectorXd x0 = flatten(face.vertices);
+    res.alignment = alignFace(face);
+    const FaceAlignment& fa = res.alignment;
+    const Eigen::VectorXd x0 = flatten(fa.toModel.apply(face.vertices));  // in the model's frame
     const Eigen::VectorXd alphaOrg = model_.shape.coefficients(x0);
     for (const auto& a : model_.attributes) res.startAttributes[a.name] = predictShape(a, alphaOrg);
     if (startAge) {
@@ -242,10 +356,8 @@ class AgeProgression {
 
     // The same camera for every age, framed on the input face.
     Eigen::AlignedBox3d box;
-    for (Eigen::Index i = 0; i < nv; ++i) box.extend(Eigen::Vector3d(face.vertices.row(i).transpose()));
-    const int R = opt_.renderSize;
-    const Camera cam = Camera::lookAt(-model_.viewDirection, Eigen::Vector3d::Zero(), model_.viewUp, 25.0, R, R)
-                           .fitToBox(box, model_.viewDirection, 0.04);
+    for (Eigen::Index i = 0; i < nv; ++i) box.extend(Eigen::Vector3d(x0.segment<3>(3 * i)));
+    const Camera cam = viewCamera(box);
 
     const AgingAttribute& ageAttr = model_.attribute("age");
     for (std::size_t i = 0; i < nAges; ++i) {
@@ -313,6 +425,7 @@ class AgeProgression {
       // 4. renders
       step(tag + ": render");
       renderFrame(fr, tex, cam);
+      toInputFrame(fr, fa);
       stageDone("render");
       fr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (opt_.onFrame) opt_.onFrame(fr);
@@ -558,6 +671,20 @@ class AgeProgression {
     return maps;
   }
 
+  /// The mesh, the object-space normal maps and the displacement (a length) back in the input's
+  /// frame and units.
+  static void toInputFrame(AgeFrame& fr, const FaceAlignment& fa) {
+    fr.mesh.vertices = fa.toInput(fr.mesh.vertices);
+    const Eigen::Matrix3f Rt = fa.toModel.rotation.transpose().cast<float>();
+    for (auto& n : fr.normals)
+      parallel_for<std::size_t>(0, n.size() / 3, [&](std::size_t t) {
+        Eigen::Map<Eigen::Vector3f> v(n.data() + 3 * t);
+        v = Rt * Eigen::Vector3f(v);
+      });
+    const float inv = float(1.0 / fa.toModel.scale);
+    for (float& d : fr.displacement.pixels()) d *= inv;
+  }
+
   void renderFrame(AgeFrame& fr, const Image<float>& tex, const Camera& cam) const {
     const int S = opt_.mapSize;
     // Linear albedo (from the 8-bit texture that is written: a 256-entry sRGB table instead of
@@ -569,9 +696,17 @@ class AgeProgression {
     RenderSurface surf;
     surf.uvs = fr.mesh.uvs;
     for (const auto& n : nmaps) surf.normalMaps.push_back(&n);
+    surf.texture = &albedo;
+    renderSurface(fr.mesh.vertices, fr.mesh.faces, surf, cam, fr.render, &fr.shading);
+  }
+
+  /// The model's scene: key light from the upper left (grazing enough to show grooves), a weak
+  /// fill, ambient; directions relative to the view so any model orientation is lit alike.
+  /// Textured and shading-only pictures (grey albedo, same normals, lights and shadows) from one
+  /// pass, 2 x 2 samples where a pixel straddles a silhouette.
+  void renderSurface(const PointMatrix<double>& V, const TriangleMatrix& F, const RenderSurface& surf, const Camera& cam,
+                     Image<std::uint8_t>& render, Image<std::uint8_t>* shading) const {
     RenderScene scene;
-    // Key light from the upper left (grazing enough to show grooves), a weak fill, ambient;
-    // directions relative to the view so any model orientation is lit alike.
     const Eigen::Vector3d back = -model_.viewDirection, up = model_.viewUp.normalized();
     const Eigen::Vector3d right = model_.viewDirection.cross(up).normalized();
     scene.lights.push_back(Light::directional(-0.55 * right + 0.65 * up + 0.75 * back, 1.05f));
@@ -584,11 +719,9 @@ class AgeProgression {
     scene.material.roughness = 0.35f;
     SceneRenderOptions ro;
     ro.shadows = ShadowMode::ShadowMap;
-    // 2 x 2 samples where a pixel straddles a silhouette, one elsewhere; the shading-only
-    // picture (grey albedo, same normals, lights and shadows) comes from the same pass.
     ro.supersample = 2;
     ro.supersampleEdgesOnly = true;
-    ro.shadingImage = true;
+    ro.shadingImage = shading != nullptr;
     ro.shadingAlbedo = Eigen::Vector3f(0.62f, 0.62f, 0.62f);
     const auto toSrgb = [](const Image<float>& c) {
       Image<std::uint8_t> out(c.width(), c.height(), 3);
@@ -597,12 +730,11 @@ class AgeProgression {
       }, std::size_t(1) << 14);
       return out;
     };
-    surf.texture = &albedo;
-    SceneRenderer renderer(fr.mesh.vertices, fr.mesh.faces, surf, scene, ro);
+    SceneRenderer renderer(V, F, surf, scene, ro);
     SceneRenderResult out;
     renderer.render(cam, out);
-    fr.render = toSrgb(out.color);
-    fr.shading = toSrgb(out.shading);
+    render = toSrgb(out.color);
+    if (shading) *shading = toSrgb(out.shading);
   }
 
   const AgingModel& model_;

@@ -156,8 +156,10 @@ class AgingModel {
     const std::string metaPath = dir + "/model.json";
     if (!std::filesystem::exists(metaPath)) throw IOError(metaPath, "missing: an aging model directory needs model.json");
     const JsonValue meta = readJsonFile(metaPath);
-    if (meta.getString("format", "") != "morphage-aging-model")
-      throw ParseError(metaPath, -1, -1, "format is \"" + meta.getString("format", "") + "\", expected \"morphage-aging-model\"");
+    requireFormatVersion(meta, "morphage-aging-model", {1});
+    requireKnownMembers(meta, {"format", "version", "synthetic", "note", "units", "template", "shape", "color", "color_resolution",
+                               "coefficients", "attributes", "attribute_values", "wrinkles", "appearance", "view", "skull",
+                               "skin_detail"});
     m.synthetic = meta.getBool("synthetic", false);
     m.units = meta.getString("units", "");
     m.note = meta.getString("note", "");

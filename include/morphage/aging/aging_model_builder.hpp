@@ -43,6 +43,7 @@
 #include "morphage/model/io/statismo_hdf5.hpp"
 #include "morphage/model/pca_model.hpp"
 #include "morphage/model/ridge_map.hpp"
+#include "morphage/registration/rigid_alignment.hpp"
 #include "morphage/wrinkle/io/labeled_curves_json.hpp"
 #include "morphage/wrinkle/io/wrinkle_model_io.hpp"
 #include "morphage/wrinkle/wrinkle_appearance.hpp"
@@ -115,6 +116,39 @@ inline std::map<std::string, std::vector<double>> readAttributeCsv(const std::st
 }
 
 /// nu-SVR with C and gamma chosen by 5-fold cross-validation.
+/// Generalised Procrustes analysis of the rows of X (one face per row, x y z per vertex): each
+/// face is aligned by the least-squares similarity (Umeyama, with scale) onto the mean, the
+/// mean recomputed, `iterations` times; the mean is held in the frame and size of the faces'
+/// plain average, so the model stays in the population's units. AgeProgression aligns a face
+/// to the model's mean the same way, so training and use see faces in one frame.
+inline void agingProcrustesAlign(Eigen::MatrixXd& X, int iterations = 4) {
+  using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  const Eigen::Index n = X.rows(), nv = X.cols() / 3;
+  const auto face = [&](Eigen::Index i) {  // X is column-major: copy the row out first
+    const Eigen::RowVectorXd r = X.row(i);
+    return Rows3(Eigen::Map<const Rows3>(r.data(), nv, 3));
+  };
+  const auto meanOf = [&] {
+    const Eigen::RowVectorXd m = X.colwise().mean();
+    return Rows3(Eigen::Map<const Rows3>(m.data(), nv, 3));
+  };
+  const Rows3 reference = meanOf();
+  for (int it = 0; it < iterations; ++it) {
+    const Rows3 mean = meanOf();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Rows3 aligned = umeyamaTransform<double>(face(i), mean, true).apply(face(i));
+      X.row(i) = Eigen::Map<const Eigen::RowVectorXd>(aligned.data(), 3 * nv);
+    }
+    // Hold the mean where the plain average was (GPA alone lets it drift and shrink).
+    const Rows3 m = meanOf();
+    const SimilarityTransform<double> back = umeyamaTransform<double>(m, reference, true);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Rows3 moved = back.apply(face(i));
+      X.row(i) = Eigen::Map<const Eigen::RowVectorXd>(moved.data(), 3 * nv);
+    }
+  }
+}
+
 inline SVRModel<double> agingTrainSvr(const Eigen::MatrixXd& X, const Eigen::VectorXd& y, std::uint64_t seed, double& r2) {
   // gamma around 1 / (2 d): standardised coefficients have unit variance per feature.
   const double g0 = std::log2(1.0 / (2.0 * double(X.cols())));
@@ -141,6 +175,13 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
   const std::string popPath = populationDir + "/population.json";
   if (!fs::exists(popPath)) throw IOError(popPath, "missing: a population folder needs population.json");
   const JsonValue pop = readJsonFile(popPath);
+  if (!pop.isObject()) throw ParseError(popPath, 1, -1, "expected a JSON object");
+  requireKnownMembers(pop, {"format", "version", "synthetic", "generator", "seed", "note", "units", "template", "skull_template",
+                            "texture_size", "attributes", "curves", "skin_detail", "faces", "demo_face"});
+  if (pop.find("format") || pop.find("version")) {
+    if (!pop.find("format")) throw ParseError(popPath, pop.at("version").line(), -1, "has a \"version\" but no \"format\" (\"morphage-population\")");
+    requireFormatVersion(pop, "morphage-population", {1});
+  }
   const auto file = [&](const JsonValue& obj, const std::string& key) {
     const JsonValue* v = obj.find(key);
     if (!v) throw ParseError(popPath, -1, -1, obj.where() + " names no \"" + key + "\"");
@@ -175,9 +216,14 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
   }
   Eigen::MatrixXd T;
   if (allTextures) T.resize(Eigen::Index(N), 3 * opt.colorResolution * opt.colorResolution);
+  std::map<std::string, std::size_t> seenIds;
   for (std::size_t i = 0; i < N; ++i) {
     const JsonValue& f = faces.at(i);
+    requireKnownMembers(f, {"id", "mesh", "texture", "skull"});
     const std::string id = f.at("id").asString();
+    if (!seenIds.emplace(id, i).second)
+      throw ParseError(popPath, f.line(), -1, "faces[" + std::to_string(i) + "] repeats the id '" + id + "' of faces[" +
+                                                  std::to_string(seenIds[id]) + "]: every face needs its own id");
     const std::string mp = file(f, "mesh");
     const TriangleMesh<double> m = readOBJ<double>(mp);
     if (m.vertices.rows() != nv)
@@ -204,10 +250,20 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
   }
   rep.faces = N;
   rep.vertices = std::size_t(nv);
+  // An attribute that never varies gives no direction to age along (its regressor would be a
+  // constant): refuse it rather than build a model that silently cannot change it.
+  for (std::size_t a = 0; a < names.size(); ++a) {
+    const auto col = Y.col(Eigen::Index(a));
+    if (!(col.maxCoeff() > col.minCoeff()))
+      throw InvalidArgument(file(pop, "attributes") + ": the attribute \"" + names[a] + "\" is " + std::to_string(col.minCoeff()) +
+                            " for all " + std::to_string(N) + " faces; an aging model needs values that vary");
+    requireFinite(col, file(pop, "attributes") + " column " + names[a]);
+  }
 
   reportProgress(opt.progress, "shape model", 1, steps);
   PCABuildOptions po;
   po.varianceFraction = opt.varianceFraction;
+  detail::agingProcrustesAlign(X);  // the frame AgeProgression aligns faces into
   const PCAModel<double> shape = PCAModel<double>::build(X, po);
   const Eigen::MatrixXd SC = shape.coefficientsOfRows(X);
   rep.shapeComponents = long(shape.numComponents());
@@ -273,7 +329,7 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
   app.detailDepth = 0.06 * app.depth;
 
   reportProgress(opt.progress, "write", 5, steps);
-  writeDirectoryAtomically(outDir, [&](const std::string& dir) {
+  writeDirectoryFiles(outDir, [&](const std::string& dir) {
     fs::create_directories(dir + "/svr");
     JsonValue meta = JsonValue::object();
     meta.set("format", "morphage-aging-model");

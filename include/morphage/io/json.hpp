@@ -21,6 +21,7 @@
 #include <limits>
 #include <memory>
 #include <ostream>
+#include <initializer_list>
 #include <string>
 #include <system_error>
 #include <type_traits>
@@ -750,6 +751,45 @@ inline JsonValue readJsonFile(const std::string& path) {
   if (ec) throw IOError(path, "cannot determine file size: " + ec.message());
   if (size > detail::jsonMaxFileSize) throw IOError(path, "larger than the 1 GiB limit for JSON files");
   return parseJson(readFileBytes(path), path);
+}
+
+/// Checks a versioned file's header: `doc` must be an object whose "format" is `format` and whose
+/// "version" (an integer; absent means 1, the files written before versions were checked) is one
+/// of `supported`. Throws ParseError naming the file, the version found and those supported.
+inline void requireFormatVersion(const JsonValue& doc, const std::string& format, std::initializer_list<int> supported) {
+  const std::string file = doc.sourceName();
+  if (!doc.isObject()) throw ParseError(file, doc.line(), -1, "expected a JSON object (a \"" + format + "\" file)");
+  const JsonValue* f = doc.find("format");
+  if (!f || !f->isString() || f->asString() != format)
+    throw ParseError(file, f ? f->line() : doc.line(), -1,
+                     "format is " + (f ? (f->isString() ? "\"" + f->asString() + "\"" : std::string("not a string")) : std::string("missing")) +
+                         ", expected \"" + format + "\"");
+  std::string list;
+  for (int v : supported) list += (list.empty() ? "" : ", ") + std::to_string(v);
+  int version = 1;
+  if (const JsonValue* v = doc.find("version")) {
+    if (!v->isInteger()) throw ParseError(file, v->line(), -1, "\"version\" must be an integer (supported: " + list + ")");
+    version = int(v->asInt64());
+  }
+  for (int v : supported)
+    if (v == version) return;
+  throw ParseError(file, doc.find("version")->line(), -1,
+                   "\"" + format + "\" version " + std::to_string(version) + " is not supported (this morphage reads version " + list +
+                       "); a newer morphage wrote it?");
+}
+
+/// Throws ParseError naming the file, line and member when `obj` has a member not in `allowed`,
+/// so a typo ("textrue") is an error rather than a silently missing part.
+inline void requireKnownMembers(const JsonValue& obj, std::initializer_list<const char*> allowed) {
+  for (const auto& m : obj.asObject()) {
+    bool known = false;
+    for (const char* a : allowed) known = known || m.first == a;
+    if (known) continue;
+    std::string list;
+    for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+    throw ParseError(obj.sourceName(), m.second.line(), -1,
+                     "unknown member \"" + m.first + "\"" + (obj.path().empty() ? "" : " in " + obj.path()) + " (expected one of: " + list + ")");
+  }
 }
 
 /// Serialises v. `indent` >= 0: one element per line, indented by that many spaces per level

@@ -26,8 +26,8 @@ int main(int argc, char** argv) {
   m.faces << 0, 1, 2, 1, 3, 2;
   m.validate();
 
-  morphage::io::writeNpy(out, morphage::vertexMatrix(m));
-  const auto back = morphage::io::readNpyMatrix<double>(out);
+  morphage::writeNpy(out, morphage::vertexMatrix(m));
+  const auto back = morphage::readNpyMatrix<double>(out);
   if (back.rows() != 4 || back.cols() != 3 || back != m.vertices) {
     std::fprintf(stderr, "consumer: %s did not read back\n", out.c_str());
     return 1;

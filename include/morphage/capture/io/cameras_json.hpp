@@ -116,6 +116,7 @@ inline CameraModel cameraFromJsonEntry(const JsonValue& cam) {
 /// Cameras of a parsed cameras document; `sourceName` names the file in messages.
 inline std::vector<CameraModel> camerasFromJson(const JsonValue& doc, const std::string& sourceName = "<cameras>") {
   if (!doc.isObject()) throw doc.error("a cameras file is an object {\"cameras\": [...]}");
+  requireKnownMembers(doc, {"cameras"});
   const JsonValue& list = doc.at("cameras");
   if (!list.isArray()) throw list.error("expected an array of cameras");
   if (list.size() == 0) throw list.error("the file lists no cameras");

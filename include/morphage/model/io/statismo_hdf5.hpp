@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "morphage/core/error.hpp"
+#include "morphage/core/output_set.hpp"
 #include "morphage/model/pca_model.hpp"
 
 namespace morphage {
@@ -329,10 +330,15 @@ void writeStatismoModel(const std::string& path, const StatismoModel<Scalar>& m,
   if (model.dimension() == 0) throw InvalidArgument("writeStatismoModel: the model is empty");
   if (!model.isOrthonormal()) throw InvalidArgument("writeStatismoModel: restricted (non-orthonormal) models cannot be saved");
   std::string target = path;
+  int debrisSlot = -1;  // the temporary is listed for signal handlers (core/output_set.hpp)
   if (!options.append) {
-    std::random_device rd;
-    target = path + ".tmp" + std::to_string(rd() % 1000000u);
+    target = stagingName(path);
+    debrisSlot = registerDebris('F', target);
   }
+  struct Release {
+    int slot;
+    ~Release() { releaseDebris(slot); }
+  } release{debrisSlot};
   {
     Handle f;
     if (options.append) {
@@ -391,7 +397,9 @@ void writeStatismoModel(const std::string& path, const StatismoModel<Scalar>& m,
       throw;
     }
   }
-  if (!options.append && std::rename(target.c_str(), path.c_str()) != 0) {
+  if (options.append) return;
+  CommitGuard renaming;
+  if (std::rename(target.c_str(), path.c_str()) != 0) {
     std::remove(target.c_str());
     throw IOError(path, "cannot rename temporary file into place");
   }

@@ -23,6 +23,16 @@
 
 namespace morphage {
 
+namespace detail {
+/// The top-level members of a labeled-curves file: the curves and the provenance the writers
+/// record, so a typo is an error rather than silently ignored metadata.
+inline void requireLabeledCurvesMembers(const JsonValue& j) {
+  requireKnownMembers(j, {"format", "version", "texture_size", "faces", "synthetic", "generator", "seed", "note", "source",
+                          "license", "units", "sampling", "valley", "depth_model", "skin", "detected_from", "prior", "threshold",
+                          "sigma", "scales", "response_maximum", "noise_per_scale", "ridge_threshold"});
+}
+}  // namespace detail
+
 /// The JSON document of `set`; `extra` (an object) adds top-level members after "faces".
 inline JsonValue labeledCurvesToJson(const LabeledCurveSet& set, const JsonValue& extra = JsonValue::object()) {
   set.validate();
@@ -62,12 +72,15 @@ inline JsonValue labeledCurvesToJson(const LabeledCurveSet& set, const JsonValue
       throw InvalidArgument("labeledCurvesToJson: extra member \"" + m.first + "\" would replace the curves");
     j.set(m.first, m.second);
   }
+  detail::requireLabeledCurvesMembers(j);  // what is written can be read back
   return j;
 }
 
 /// The curves of a parsed labeled-curves document; errors name the file and the JSON path
 /// (e.g. "curves.json: faces[3].wrinkles[0].control_points[2]: expected 2 numbers, got 3").
 inline LabeledCurveSet labeledCurvesFromJson(const JsonValue& j) {
+  if (!j.isObject()) throw j.error("a labeled-curves file is an object {\"texture_size\": [W, H], \"faces\": [...]}");
+  detail::requireLabeledCurvesMembers(j);
   const std::string file = j.sourceName().empty() ? std::string("labeled curves") : j.sourceName();
   LabeledCurveSet set;
   const std::vector<int> size = j.at("texture_size").asInts();

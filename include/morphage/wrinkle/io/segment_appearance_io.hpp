@@ -13,8 +13,8 @@
 ///                      "intensity": {"intercept", "slope"}, "map": {"initial_spans", "levels"}},
 ///                      plus whatever the writer adds (training counts, "synthetic")}
 ///
-/// saveSegmentAppearanceModel writes the directory as a unit; loadSegmentAppearanceModel checks
-/// every file's shape against appearance.json.
+/// saveSegmentAppearanceModel writes its files as a unit (other files in the folder are left
+/// alone); loadSegmentAppearanceModel checks every file's shape against appearance.json.
 #pragma once
 
 #include <filesystem>
@@ -30,8 +30,19 @@
 
 namespace morphage {
 
+namespace detail {
+/// The members of appearance.json: those the writers put there (the library's and the command's
+/// extras), so a typo is an error on load, not a silently ignored setting.
+inline void requireSegmentAppearanceMembers(const JsonValue& meta) {
+  requireKnownMembers(meta, {"format", "version", "texture_size", "segment", "training_segments", "shape", "shading", "band_width",
+                             "shading_sigma", "faces", "curves", "skipped_segments", "synthetic", "trained_on", "generator", "note",
+                             "seed"});
+}
+}  // namespace detail
 
-/// Writes `model` into `dir` (created, or replaced as a whole); `extraMeta` (an object) adds
+
+
+/// Writes `model` into `dir` (created if missing; its files as a unit, other files left alone); `extraMeta` (an object) adds
 /// members to appearance.json, `extraFiles` (name, bytes) more files to the same unit (a picture).
 inline void saveSegmentAppearanceModel(const std::string& dir, const SegmentAppearanceModel& model,
                                        const JsonValue& extraMeta = JsonValue::object(),
@@ -72,7 +83,8 @@ inline void saveSegmentAppearanceModel(const std::string& dir, const SegmentAppe
     meta.set(name, j);
   }
   for (const auto& m : extraMeta.asObject()) meta.set(m.first, m.second);
-  writeDirectoryAtomically(dir, [&](const std::string& d) {
+  detail::requireSegmentAppearanceMembers(meta);  // what is written can be read back
+  writeDirectoryFiles(dir, [&](const std::string& d) {
     for (const char* name : {"shape", "shading"}) {
       const auto& p = std::string(name) == "shape" ? model.shape() : model.shading();
       const std::string b = d + "/" + name;
@@ -95,9 +107,8 @@ inline SegmentAppearanceModel loadSegmentAppearanceModel(const std::string& dir)
   if (!std::filesystem::is_directory(dir))
     throw IOError(dir, "not a segment appearance model directory (morphage wrinkles appearance)");
   const JsonValue meta = readJsonFile(dir + "/appearance.json");
-  if (meta.getString("format", "") != "morphage-segment-appearance")
-    throw ParseError(dir + "/appearance.json", -1, -1,
-                     "format is \"" + meta.getString("format", "") + "\", expected \"morphage-segment-appearance\"");
+  requireFormatVersion(meta, "morphage-segment-appearance", {1});
+  detail::requireSegmentAppearanceMembers(meta);
   const std::vector<int> tex = meta.at("texture_size").asInts();
   if (tex.size() != 2 || tex[0] < 1 || tex[1] < 1 || tex[0] > 65536 || tex[1] > 65536)
     throw InvalidArgument(meta.at("texture_size").where() + ": expected [W, H] in 1..65536");

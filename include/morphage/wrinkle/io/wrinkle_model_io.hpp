@@ -11,10 +11,12 @@
 ///                       "sigma_s", "sigma_phi", "length_trend": {"intercept", "slope", "reference_age"},
 ///                       "regions": [...], plus whatever the writer adds (training counts, "synthetic")}
 ///
-/// saveWrinkleModel writes the directory as a unit (a failed write leaves the old one intact);
+/// saveWrinkleModel writes its files as a unit (a failed write changes none of them; other files
+/// in the folder are left alone);
 /// loadWrinkleModel checks every file's shape against meta.json.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -33,9 +35,15 @@ template <class T>
 std::vector<T> readWrinkleGrid(const std::string& path, const std::vector<std::size_t>& shape) {
   return readNpyOfShape<T>(path, shape, "meta.json size");
 }
+/// The members of the metadata file: those the writers put there (the library's and the
+/// commands' extras), so a typo is an error on load, not a silently ignored setting.
+inline void requireWrinkleMetaMembers(const JsonValue& meta) {
+  requireKnownMembers(meta, {"format", "version", "texture_size", "size", "sigma_s", "sigma_phi", "length_trend", "regions",
+                      "points_per_curve", "faces", "curves", "synthetic", "generator", "note", "seed", "trained_on"});
+}
 }  // namespace detail
 
-/// Writes `model` into the directory `dir` (created, or replaced as a whole). `extraMeta` (an
+/// Writes `model` into the directory `dir` (created if missing; its files as a unit, other files left alone). `extraMeta` (an
 /// object) adds members to meta.json, e.g. {"faces": 120, "synthetic": true}.
 inline void saveWrinkleModel(const std::string& dir, const WrinkleModel& model,
                              const JsonValue& extraMeta = JsonValue::object()) {
@@ -78,8 +86,9 @@ inline void saveWrinkleModel(const std::string& dir, const WrinkleModel& model,
   for (const auto& r : maps.regionNames) regions.push_back(r);
   meta.set("regions", regions);
   for (const auto& m : extraMeta.asObject()) meta.set(m.first, m.second);
+  detail::requireWrinkleMetaMembers(meta);  // what is written can be read back
 
-  writeDirectoryAtomically(dir, [&](const std::string& d) {
+  writeDirectoryFiles(dir, [&](const std::string& d) {
     writeNpy(d + "/occurrence.npy", occ.data().data(), {W, H, A});
     writeNpy(d + "/distance.npy", maps.distance.data(), {W, H});
     writeNpy(d + "/length.npy", maps.length.data(), {W, H});
@@ -95,9 +104,8 @@ inline WrinkleModel loadWrinkleModel(const std::string& dir) {
   if (!std::filesystem::is_directory(dir)) throw IOError(dir, "not a wrinkle model directory (morphage wrinkles train)");
   const JsonValue meta = readJsonFile(dir + "/meta.json");
   const JsonValue cm = readJsonFile(dir + "/count_model.json");
-  if (meta.getString("format", "morphage-wrinkle-model") != "morphage-wrinkle-model")
-    throw ParseError(dir + "/meta.json", -1, -1, "format is \"" + meta.getString("format", "") +
-                                                     "\", expected \"morphage-wrinkle-model\"");
+  requireFormatVersion(meta, "morphage-wrinkle-model", {1});
+  detail::requireWrinkleMetaMembers(meta);
   const std::vector<int> size = meta.at("size").asInts();
   if (size.size() != 3) throw InvalidArgument(meta.at("size").where() + ": expected [W, H, A]");
   const int W = size[0], H = size[1], A = size[2];
@@ -107,7 +115,15 @@ inline WrinkleModel loadWrinkleModel(const std::string& dir) {
   const std::size_t w = std::size_t(W), h = std::size_t(H), a = std::size_t(A);
   WrinkleModel m;
   m.occurrence = ParzenMap3D<float>(W, H, A, meta.getDouble("sigma_s", 10.0), meta.getDouble("sigma_phi", 2.0));
-  m.occurrence.setData(detail::readWrinkleGrid<float>(dir + "/occurrence.npy", {w, h, a}));
+  {  // a density: finite and non-negative, checked here so the error names the file
+    std::vector<float> occ = detail::readWrinkleGrid<float>(dir + "/occurrence.npy", {w, h, a});
+    for (std::size_t k = 0; k < occ.size(); ++k)
+      if (!(occ[k] >= 0) || !std::isfinite(occ[k]))
+        throw ParseError(dir + "/occurrence.npy", -1, -1,
+                         "value " + std::to_string(occ[k]) + " at [" + std::to_string(k / (h * a)) + "][" + std::to_string(k / a % h) + "][" +
+                             std::to_string(k % a) + "]: an occurrence density must be finite and >= 0");
+    m.occurrence.setData(std::move(occ));
+  }
   m.maps.width = W;
   m.maps.height = H;
   m.maps.distance = detail::readWrinkleGrid<float>(dir + "/distance.npy", {w, h});
@@ -122,6 +138,13 @@ inline WrinkleModel loadWrinkleModel(const std::string& dir) {
   m.maps.referenceAge = tr.getDouble("reference_age", 0.0);
   m.maps.validate();
   m.count = WrinkleCountModel(cm.at("mean").asDoubles(), cm.at("variance").asDoubles());
+  for (double age = 0; age <= 150; age += 10) {  // counts a face can have, at every age
+    const double mean = m.count.mean(age), var = m.count.variance(age);
+    if (!std::isfinite(mean) || !std::isfinite(var) || std::abs(mean) > 1e5 || var > 1e10)
+      throw ParseError(dir + "/count_model.json", cm.line(), -1,
+                       "the count model gives mean " + std::to_string(mean) + " and variance " + std::to_string(var) + " wrinkles at age " +
+                           std::to_string(int(age)) + "; expected finite counts below 100000");
+  }
   return m;
 }
 
