@@ -4,6 +4,7 @@
 // headless Chromium, and bad input refused before anything is written.
 #include <morphage/io/json.hpp>
 #include <morphage/io/npy.hpp>
+#include <morphage/geometry/boundary.hpp>
 #include <morphage/io/obj.hpp>
 
 #include <Eigen/Geometry>
@@ -260,8 +261,6 @@ TEST_CASE("morphage age --scan carries the aging onto a scan in another frame an
   lm.close();
   const std::string common = cli() + " -q age --model " + agingCliModel() + " --size 128 --render-size 96 --seed 3 --age 30 --to 70 ";
   REQUIRE(run(common + "--scan " + dir + "/scan.obj --landmarks " + dir + "/landmarks.txt --out-dir " + dir + "/out") == 0);
-  // The same face given directly (in the model's frame): the reference.
-  REQUIRE(run(common + "--face " + pop + "/demo_face.obj --out-dir " + dir + "/ref") == 0);
   const auto aged = morphage::readOBJ<double>(dir + "/out/scan_age_70.obj");
   REQUIRE(aged.vertices.rows() == scan.vertices.rows());
   REQUIRE(aged.faces.rows() == scan.faces.rows());
@@ -269,18 +268,43 @@ TEST_CASE("morphage age --scan carries the aging onto a scan in another frame an
   std::size_t changedFar = 0;
   for (Eigen::Index i = n; i < 2 * n; ++i) changedFar += (aged.vertices.row(i).array() != scan.vertices.row(i).array()).any();
   CHECK(changedFar == 0);
-  // The face region moves as the reference aged face does (mapped into the scan's frame), within
-  // a few percent of the change where the template's interior is (the registration is not exact).
-  const auto ref = morphage::readOBJ<double>(dir + "/ref/age_70.obj");
+  // The face region takes the template's change: every scan vertex well inside the template
+  // (more than 10 % of its diagonal from its open border) moves as its nearest registered vertex
+  // did (found by brute force here; the command uses exact closest points and barycentrics).
+  const auto reg = morphage::readOBJ<double>(dir + "/out/registration.obj");
+  const auto agedReg = morphage::readOBJ<double>(dir + "/out/age_70.obj");
+  REQUIRE(reg.vertices.rows() == agedReg.vertices.rows());
+  const auto loops = morphage::boundaryLoops(reg);
+  REQUIRE(!loops.empty());
+  std::size_t outer = 0;
+  for (std::size_t l = 0; l < loops.size(); ++l)
+    if (loops[l].size() > loops[outer].size()) outer = l;
+  Eigen::AlignedBox3d box;
+  for (Eigen::Index i = 0; i < reg.vertices.rows(); ++i) box.extend(Eigen::Vector3d(reg.vertices.row(i).transpose()));
+  const double diag = box.diagonal().norm();
   double changeNorm = 0, errorNorm = 0;
+  std::size_t interior = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Vector3d refChange = 10.0 * R * (ref.vertices.row(i) - face.vertices.row(i)).transpose();
-    const Eigen::Vector3d scanChange = (aged.vertices.row(i) - scan.vertices.row(i)).transpose();
-    changeNorm += refChange.squaredNorm();
-    errorNorm += (scanChange - refChange).squaredNorm();
+    Eigen::Index best = 0;
+    double bestD = 1e300;
+    for (Eigen::Index j = 0; j < reg.vertices.rows(); ++j) {
+      const double dd = (reg.vertices.row(j) - scan.vertices.row(i)).squaredNorm();
+      if (dd < bestD) bestD = dd, best = j;
+    }
+    double border = 1e300;
+    for (std::int32_t b : loops[outer]) border = std::min(border, (reg.vertices.row(b) - reg.vertices.row(best)).norm());
+    if (border < 0.1 * diag) continue;
+    ++interior;
+    const Eigen::RowVector3d expected = agedReg.vertices.row(best) - reg.vertices.row(best);
+    changeNorm += expected.squaredNorm();
+    errorNorm += (aged.vertices.row(i) - scan.vertices.row(i) - expected).squaredNorm();
   }
+  INFO("interior vertices " << interior << ", relative RMS error " << std::sqrt(errorNorm / std::max(changeNorm, 1e-300)));
+  REQUIRE(interior > std::size_t(n / 4));
   REQUIRE(changeNorm > 0);
-  CHECK(std::sqrt(errorNorm / changeNorm) < 0.2);
+  // Measured 0.058: the nearest vertex is a coarse reference (the synthetic model's change differs
+  // by 8 % between neighbouring vertices, median), not the exact closest point the command uses.
+  CHECK(std::sqrt(errorNorm / changeNorm) < 0.1);
   const morphage::JsonValue rep = morphage::readJsonFile(dir + "/out/report.json");
   CHECK(std::abs(rep.at("alignment").at("scale").asDouble() - 0.1) < 0.01);
   CHECK(rep.at("scan").at("affected_vertices").asInt() > int(n / 2));

@@ -211,7 +211,7 @@ TEST_CASE("uv on a real head that LSCM folds: the one-to-one mean-value layout, 
                         err) == 0);
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("mean-value embedding") &&
                                                    Catch::Contains("0 flipped, 0 overlapping"));
-  CHECK(captureCliRun("uv --mesh '" + josie + "' --out '" + d + "/bad.obj' --method tutte", err) == 1);
+  CHECK(captureCliRun("uv --mesh '" + josie + "' --out '" + d + "/bad.obj' --method tutte", err) == 2);  // a bad option value
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--method") && Catch::Contains("tutte"));
   CHECK(!morphage_test::fileExists(d + "/bad.obj"));
 }

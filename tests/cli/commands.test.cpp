@@ -90,12 +90,12 @@ TEST_CASE("CLI: wrinkles synth-curves, train, nested sample --ages; outputs as a
   CHECK(exitCode(cliCmd("wrinkles sample --model '" + model + "' --age 50 --seed 1 --max-attempts 0 --out '" + dir +
                         "/x.json' 2>/dev/null")) != 0);
   const std::string before = morphage_test::readTestFile(out);
-  CHECK(exitCode(cliCmd("wrinkles sample --model '" + model + "' --age 50 --seed 2 --out '" + out + "' --png '" + dir +
-                        "/no/such/folder/p.png' 2>/dev/null")) != 0);
+  CHECK(exitCode(cliCmd("wrinkles sample --model '" + model + "' --age 50 --seed 2 --out '" + out + "' --png '" + out +
+                        "/p.png' 2>/dev/null")) != 0);  // a folder path under a regular file
   CHECK(morphage_test::readTestFile(out) == before);
-  // train into an existing model directory replaces it as a whole.
-  morphage_test::writeTestFile(model + "/stale.txt", "old");
+  // train into an existing model directory replaces the model's files and leaves the user's.
+  morphage_test::writeTestFile(model + "/notes.txt", "mine");
   REQUIRE(exitCode(cliCmd("wrinkles train --curves '" + curves + "' --size 128x128x12 --sigma-s 5 --sigma-phi 2 --out '" + model +
                           "' 2>/dev/null")) == 0);
-  CHECK_FALSE(fs::exists(model + "/stale.txt"));
+  CHECK(morphage_test::readTestFile(model + "/notes.txt") == "mine");
 }

@@ -165,7 +165,7 @@ assert loo(lam) <= min(errs) * (1 + 1e-9), (lam, grid[int(np.argmin(errs))])
 assert np.abs(np.load(tmp + '/ridge_Mauto.npy') - closed(lam)).max() <= 1e-9 * np.abs(closed(lam)).max()
 bad = subprocess.run([cli, 'ridge', '--from', tmp + '/ridge_A.npy', '--to', tmp + '/ridge_B.npy', '--lambda', 'x',
                       '--out', tmp + '/ridge_bad.npy'], capture_output=True, text=True)
-assert bad.returncode == 1 and 'lambda' in bad.stderr
+assert bad.returncode == 2 and 'lambda' in bad.stderr
 print('ok')
 )");
   CHECK(run(python() + " " + gen + " " + cli() + " " + std::string(MORPHAGE_TEST_TMP_DIR)) == 0);

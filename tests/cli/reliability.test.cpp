@@ -23,11 +23,15 @@ using morphage_test::python;
 using morphage_test::run;
 using morphage_test::tmpPath;
 
-/// Every file under `dir` with its bytes.
+/// Every file under `dir` with its bytes (links not followed).
 std::map<std::string, std::string> snapshot(const std::string& dir) {
   std::map<std::string, std::string> files;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    files[fs::relative(e.path(), dir).string()] = e.is_regular_file() ? morphage::readFileBytes(e.path().string()) : "<dir>";
+  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator(); ++it) {
+    const auto& e = *it;
+    const auto st = e.symlink_status();
+    files[e.path().lexically_relative(dir).string()] =
+        fs::is_symlink(st) ? "<link>" : fs::is_regular_file(st) ? morphage::readFileBytes(e.path().string()) : "<dir>";
+  }
   return files;
 }
 
@@ -132,7 +136,7 @@ TEST_CASE("CLI: a user's file in an output folder survives every folder-writing 
       "pca instance --model " + d.model + "/shape.h5 --group shape --coefficients " + d.model + "/shape_coefficients.npy --template " +
           d.model + "/template.obj --out-dir " + out,
       "geometry-map --mesh " + d.model + "/template.obj --size 32 --out-dir " + out,
-      "wrinkles train --curves " + d.pop + "/curves.json --size 64x64x6 --out " + out,
+      "wrinkles train --curves " + d.pop + "/curves.json --size 128x128x6 --sigma-s 4 --sigma-phi 2 --out " + out,
   };
   for (const auto& c : commands) {
     INFO(c);
@@ -197,14 +201,14 @@ TEST_CASE("CLI: exit codes as the README promises: paths the system refuses 1, b
     CHECK(reliabilityExit("convert '" + bad + "' '" + d + "/out.obj'") == 1);
     CHECK(reliabilityExit("convert '" + face + "' '" + bad + "'") == 1);
     CHECK(reliabilityExit("geometry-map --mesh '" + face + "' --size 32 --out-dir '" + bad + "'") == 1);
-    CHECK(reliabilityExit("wrinkles synth-data --faces 1 --size 32 --out-dir '" + bad + "/pop'") == 1);
+    CHECK(reliabilityExit("wrinkles synth-data --faces 1 --size 32 --seed 1 --out-dir '" + bad + "/pop'") == 1);
   }
   // A missing input named by an option: 1.
   CHECK(reliabilityExit("pca build --samples '" + d + "/missing.npy' --out-dir '" + d + "/m'") == 1);
   CHECK(reliabilityExit("pca project --model '" + d + "/missing' --samples '" + d + "/missing.npy' --out '" + d + "/a.npy'") == 1);
   // Malformed and out-of-range option values: 2.
   for (const std::string& args :
-       {"geometry-map --mesh '" + face + "' --size 0 --out-dir '" + d + "/g'", "wrinkles synth-data --faces 1 --size 0 --out-dir '" + d + "/p'",
+       {"geometry-map --mesh '" + face + "' --size 0 --out-dir '" + d + "/g'", "wrinkles synth-data --faces 1 --size 0 --seed 1 --out-dir '" + d + "/p'",
         "wrinkles synth-curves --faces 0 --out '" + d + "/c.json'", "--max-memory 10Q info '" + face + "'",
         "--max-memory -1G info '" + face + "'", "render --mesh '" + face + "' --size 64x64 --supersample 9 --out '" + d + "/r.png'",
         "age --model '" + d + "' --face '" + face + "' --to nan --out-dir '" + d + "/a'",
@@ -238,11 +242,11 @@ TEST_CASE("CLI: --max-memory refuses from sizes known before decoding, within a 
     CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 1.0);
     return code;
   };
-  CHECK(timed("--max-memory 10M detail-transfer --source '" + d + "/huge.png' --target '" + d + "/huge.png' --out '" + d + "/o.png'") == 1);
+  CHECK(timed("--max-memory 10M detail-transfer --source '" + d + "/huge.png' --target '" + d + "/huge.png' --sigma 2 --out '" + d + "/o.png'") == 1);
   CHECK(timed("--max-memory 10M quilt --input '" + d + "/huge.png' --size 64x64 --out '" + d + "/q.png'") == 1);
   CHECK(timed("--max-memory 10M wrinkles detect --image '" + d + "/huge.png' --no-prior --out '" + d + "/c.json'") == 1);
-  CHECK(timed("--max-memory 10M wrinkles render --model '" + d + "' --grid 2 --size 8000 --out-dir '" + d + "/r'") == 1);
-  CHECK(timed("--max-memory 10M wrinkles synth-data --faces 2 --size 8000 --out-dir '" + d + "/s'") == 1);
+  CHECK(timed("--max-memory 10M wrinkles render --model '" + d + "/no_model' --grid 2 --size 8000 --age 60 --seed 1 --out-dir '" + d + "/r'") == 1);
+  CHECK(timed("--max-memory 10M wrinkles synth-data --faces 2 --size 8000 --seed 1 --out-dir '" + d + "/s'") == 1);
   CHECK(timed("--max-memory 10M uv --mesh '" + morphage_test::dataPath("canonical_face.obj") + "' --picture '" + d +
               "/u.png' --picture-size 8000 --out '" + d + "/u.obj'") == 1);
   CHECK(snapshot(d).size() == 2);

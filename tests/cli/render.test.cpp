@@ -273,7 +273,7 @@ TEST_CASE("CLI render: depth, normal and albedo buffers against the analytic sph
   CHECK(worstDepth < 2e-3);   // the 5-times subdivided icosphere lies within 1.2e-3 of the sphere
   CHECK(worstNormal < 1e-2);  // interpolated exact vertex normals
   // Only .npy buffers; nothing written on refusal.
-  CHECK(renderCliExit("--quiet --mesh '" + dir + "/sphere.obj' --out '" + dir + "/x.png' --out-depth '" + dir + "/x.png' 2> /dev/null") == 1);
+  CHECK(renderCliExit("--quiet --mesh '" + dir + "/sphere.obj' --out '" + dir + "/x.png' --out-depth '" + dir + "/x.png' 2> /dev/null") == 2);  // two outputs on one path
   CHECK(!std::filesystem::exists(dir + "/x.png"));
 }
 

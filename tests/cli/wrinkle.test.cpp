@@ -105,7 +105,7 @@ TEST_CASE("bspline command fits a smooth function on [0, W] x [0, H]", "[wrinkle
     }
   REQUIRE(std::sqrt(se / (W * H)) < 0.02);
   REQUIRE(worst < 0.03);
-  REQUIRE(run(cli() + " bspline --points " + xp + " --size 64x48 --levels 5 --order 2 --out " + out + " 2>/dev/null") == 1 * 256);
+  REQUIRE(run(cli() + " bspline --points " + xp + " --size 64x48 --levels 5 --order 2 --out " + out + " 2>/dev/null") == 2 * 256);  // an option value: a bad command line
 }
 
 TEST_CASE("wrinkles train writes the model directory; sample is repeatable", "[wrinkle][cli]") {
@@ -263,12 +263,12 @@ TEST_CASE("wrinkles appearance trains the segment models; render draws deeper, d
       CHECK(std::abs(dg[(std::size_t(y + 16) * 128 + x) * 3 + 1]) < 0.05f * std::abs(deepest));  // between rows
     }
   CHECK(run(cli() + " wrinkles render --model " + model + " --grid 3 --curves " + cj + " --age 45 --size 128 --seed 1 --out-dir " +
-            tmpPath("wa_bad3") + " 2>" + err) == 256);
+            tmpPath("wa_bad3") + " 2>" + err) == 512);
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--grid"));
   CHECK(!morphage_test::fileExists(tmpPath("wa_bad3")));
   // an absurd size, an unknown face
   CHECK(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --age 40 --size 5 --seed 3 --out-dir " +
-            tmpPath("wa_bad1") + " 2>" + err) == 256);
+            tmpPath("wa_bad1") + " 2>" + err) == 512);
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--size"));
   CHECK(!morphage_test::fileExists(tmpPath("wa_bad1")));
   CHECK(run(cli() + " wrinkles render --model " + model + " --curves " + cj + " --face nobody --age 40 --size 128 --seed 3 --out-dir " +
@@ -300,7 +300,7 @@ TEST_CASE("wrinkles synth-data writes a population that wrinkles appearance lear
   std::filesystem::remove_all(pop2);
   REQUIRE(run(cli() + " wrinkles synth-data --faces 30 --size 128 --seed 4 --out-dir " + pop2 + " 2>/dev/null") == 0);
   CHECK(readNpy(pop + "/face0007_displacement.npy").toVector<float>() == readNpy(pop2 + "/face0007_displacement.npy").toVector<float>());
-  CHECK(run(cli() + " wrinkles synth-data --faces 0 --size 128 --seed 4 --out-dir " + tmpPath("wsd_bad") + " 2>" + err) == 256);
+  CHECK(run(cli() + " wrinkles synth-data --faces 0 --size 128 --seed 4 --out-dir " + tmpPath("wsd_bad") + " 2>" + err) == 512);
   CHECK_THAT(morphage_test::readTestFile(err), Catch::Contains("--faces"));
   CHECK(!morphage_test::fileExists(tmpPath("wsd_bad")));
 }
@@ -365,7 +365,7 @@ TEST_CASE("wrinkles detect finds the wrinkles where the model expects them, not 
   const std::string out4 = tmpPath("wd_found_nomodel.json");
   REQUIRE(run(cli() + " wrinkles detect --image " + png + " --no-prior --out " + out4 + " 2>/dev/null") == 0);
   CHECK(readLabeledCurves(out4).faces.at(0).wrinkles.size() == nWithout);
-  CHECK(run(cli() + " wrinkles detect --image " + png + " --out " + tmpPath("wd_never2.json") + " 2>" + tmpPath("wd_err2.txt")) == 256);
+  CHECK(run(cli() + " wrinkles detect --image " + png + " --out " + tmpPath("wd_never2.json") + " 2>" + tmpPath("wd_err2.txt")) == 512);
   CHECK_THAT(morphage_test::readTestFile(tmpPath("wd_err2.txt")), Catch::Contains("--model"));
   // an image of another size: named, nothing written
   Image<std::uint8_t> small(64, 64, 3, 128);

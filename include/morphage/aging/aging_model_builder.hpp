@@ -121,31 +121,43 @@ inline std::map<std::string, std::vector<double>> readAttributeCsv(const std::st
 /// mean recomputed, `iterations` times; the mean is held in the frame and size of the faces'
 /// plain average, so the model stays in the population's units. AgeProgression aligns a face
 /// to the model's mean the same way, so training and use see faces in one frame.
-inline void agingProcrustesAlign(Eigen::MatrixXd& X, int iterations = 4) {
+inline std::vector<SimilarityTransform<double>> agingProcrustesAlign(Eigen::MatrixXd& X, int iterations = 4) {
   using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
   const Eigen::Index n = X.rows(), nv = X.cols() / 3;
   const auto face = [&](Eigen::Index i) {  // X is column-major: copy the row out first
     const Eigen::RowVectorXd r = X.row(i);
     return Rows3(Eigen::Map<const Rows3>(r.data(), nv, 3));
   };
+  const auto put = [&](Eigen::Index i, const Rows3& P) { X.row(i) = Eigen::Map<const Eigen::RowVectorXd>(P.data(), 3 * nv); };
   const auto meanOf = [&] {
     const Eigen::RowVectorXd m = X.colwise().mean();
     return Rows3(Eigen::Map<const Rows3>(m.data(), nv, 3));
   };
+  std::vector<SimilarityTransform<double>> total(static_cast<std::size_t>(n));
   const Rows3 reference = meanOf();
   for (int it = 0; it < iterations; ++it) {
     const Rows3 mean = meanOf();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Rows3 aligned = umeyamaTransform<double>(face(i), mean, true).apply(face(i));
-      X.row(i) = Eigen::Map<const Eigen::RowVectorXd>(aligned.data(), 3 * nv);
-    }
+    std::vector<SimilarityTransform<double>> step(static_cast<std::size_t>(n));
+    for (Eigen::Index i = 0; i < n; ++i) step[std::size_t(i)] = umeyamaTransform<double>(face(i), mean, true);
+    for (Eigen::Index i = 0; i < n; ++i) put(i, step[std::size_t(i)].apply(face(i)));
     // Hold the mean where the plain average was (GPA alone lets it drift and shrink).
-    const Rows3 m = meanOf();
-    const SimilarityTransform<double> back = umeyamaTransform<double>(m, reference, true);
+    const SimilarityTransform<double> back = umeyamaTransform<double>(meanOf(), reference, true);
     for (Eigen::Index i = 0; i < n; ++i) {
-      const Rows3 moved = back.apply(face(i));
-      X.row(i) = Eigen::Map<const Eigen::RowVectorXd>(moved.data(), 3 * nv);
+      put(i, back.apply(face(i)));
+      total[std::size_t(i)] = back.compose(step[std::size_t(i)].compose(total[std::size_t(i)]));
     }
+  }
+  return total;
+}
+
+/// Applies each row's transform to the rows of Y (a second surface of the same faces: skulls).
+inline void agingApplyTransforms(Eigen::MatrixXd& Y, const std::vector<SimilarityTransform<double>>& T) {
+  using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  const Eigen::Index nv = Y.cols() / 3;
+  for (Eigen::Index i = 0; i < Y.rows(); ++i) {
+    const Eigen::RowVectorXd r = Y.row(i);
+    const Rows3 P = T[std::size_t(i)].apply(Rows3(Eigen::Map<const Rows3>(r.data(), nv, 3)));
+    Y.row(i) = Eigen::Map<const Eigen::RowVectorXd>(P.data(), 3 * nv);
   }
 }
 
@@ -263,7 +275,9 @@ inline AgingModelBuildReport buildAgingModel(const std::string& populationDir, c
   reportProgress(opt.progress, "shape model", 1, steps);
   PCABuildOptions po;
   po.varianceFraction = opt.varianceFraction;
-  detail::agingProcrustesAlign(X);  // the frame AgeProgression aligns faces into
+  // The frame AgeProgression aligns faces into; each skull moves with its face.
+  const std::vector<SimilarityTransform<double>> toModelFrame = detail::agingProcrustesAlign(X);
+  if (allSkulls) detail::agingApplyTransforms(K, toModelFrame);
   const PCAModel<double> shape = PCAModel<double>::build(X, po);
   const Eigen::MatrixXd SC = shape.coefficientsOfRows(X);
   rep.shapeComponents = long(shape.numComponents());

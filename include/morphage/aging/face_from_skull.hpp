@@ -16,6 +16,7 @@
 #include <string>
 
 #include "morphage/aging/aging_model.hpp"
+#include "morphage/registration/rigid_alignment.hpp"
 #include "morphage/aging/detail/attribute_targets.hpp"
 #include "morphage/core/error.hpp"
 #include "morphage/fitting/attribute_fitter.hpp"
@@ -57,8 +58,13 @@ inline FaceFromSkullResult faceFromSkull(const AgingModel& m, const TriangleMesh
     m.attribute(kv.first);  // names an unknown attribute
     if (!std::isfinite(kv.second.value)) throw InvalidArgument("faceFromSkull: target of " + kv.first + " is not finite");
   }
-  // Row-major vertices are the model's x0 y0 z0 x1 ... vector.
-  const Eigen::VectorXd beta = m.skull.coefficients(Eigen::Map<const Eigen::VectorXd>(skull.vertices.data(), skull.vertices.size()));
+  // The skull enters the model's frame by the similarity onto the skull model's mean (the model
+  // was trained on face and skull pairs moved together into that frame); the face leaves in the
+  // skull's frame and units. Row-major vertices are the model's x0 y0 z0 x1 ... vector.
+  const PointMatrix<double> skullMean = Eigen::Map<const PointMatrix<double>>(m.skull.mean().data(), ns, 3);
+  const SimilarityTransform<double> toModel = umeyamaTransform<double>(skull.vertices, skullMean, true);
+  const PointMatrix<double> aligned = toModel.apply(skull.vertices);
+  const Eigen::VectorXd beta = m.skull.coefficients(Eigen::Map<const Eigen::VectorXd>(aligned.data(), aligned.size()));
   FaceFromSkullResult r;
   r.alpha0 = m.skullToFace * beta;
   for (const auto& a : m.attributes) r.before[a.name] = double(a.shapeSvr.predict(r.alpha0));
@@ -84,7 +90,11 @@ inline FaceFromSkullResult faceFromSkull(const AgingModel& m, const TriangleMesh
   r.skullResidual = (beta - m.faceToSkull * r.alpha).norm();
   const Eigen::VectorXd x = m.shape.instance(r.alpha);
   r.face = m.templateMesh;
-  r.face.vertices = Eigen::Map<const PointMatrix<double>>(x.data(), x.size() / 3, 3);
+  const PointMatrix<double> inModel = Eigen::Map<const PointMatrix<double>>(x.data(), x.size() / 3, 3);
+  const Eigen::Matrix3d Rt = toModel.rotation.transpose();
+  r.face.vertices.resize(inModel.rows(), 3);
+  for (Eigen::Index i = 0; i < inModel.rows(); ++i)
+    r.face.vertices.row(i) = (Rt * (Eigen::Vector3d(inModel.row(i).transpose()) - toModel.translation) / toModel.scale).transpose();
   r.face.normals.resize(0, 3);
   r.face.colors.resize(0, 3);
   r.face.textureFile.clear();
