@@ -35,9 +35,7 @@ void requireSameModel(const morphage::PCAModel<double>& a, const morphage::PCAMo
 
 TEST_CASE("model import: an eos model becomes a statismo file with shape and colour", "[cli][model][import]") {
   namespace fs = std::filesystem;
-  const std::string d = morphage_test::tmpPath("cli_model_import");
-  fs::remove_all(d);
-  fs::create_directories(d);
+  const std::string d = morphage_test::freshTmpDir("cli_model_import");
   morphage::EosModel m;
   m.shape = importTestModel(12, 3, 1);
   m.color = importTestModel(12, 2, 2);
@@ -71,10 +69,7 @@ TEST_CASE("model import: an eos model becomes a statismo file with shape and col
 
 TEST_CASE("model import: a BFM-2009-layout .mat from scipy (standard deviations, 1-based triangles)", "[cli][model][import]") {
   if (!morphage_test::havePeer("python:scipy")) return;
-  namespace fs = std::filesystem;
-  const std::string d = morphage_test::tmpPath("cli_model_import_bfm");
-  fs::remove_all(d);
-  fs::create_directories(d);
+  const std::string d = morphage_test::freshTmpDir("cli_model_import_bfm");
   morphage_test::writeTestFile(d + "/mk.py",
                                "import numpy as np, scipy.io, sys\n"
                                "rng = np.random.default_rng(3)\n"

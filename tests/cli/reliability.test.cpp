@@ -59,6 +59,9 @@ int interruptAfter(const std::vector<std::string>& args, double delay) {
   ::kill(pid, SIGINT);
   int status = 0;
   ::waitpid(pid, &status, 0);
+  // Killed by the signal itself: it came before main installed the handler, so before anything
+  // could be written; the caller checks that nothing was, as for exit 130.
+  if (WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) return 130;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -69,9 +72,7 @@ struct ReliabilityData {
 const ReliabilityData& reliabilityData() {
   static const ReliabilityData d = [] {
     ReliabilityData r;
-    r.root = tmpPath("cli_reliability");
-    fs::remove_all(r.root);
-    fs::create_directories(r.root);
+    r.root = morphage_test::freshTmpDir("cli_reliability");
     r.pop = r.root + "/pop";
     r.model = r.root + "/model";
     const std::string gen = std::string(MORPHAGE_SOURCE_DIR) + "/scripts/tools/make_population.py";
@@ -186,9 +187,7 @@ TEST_CASE("CLI: Ctrl-C at any point of a long command leaves nothing of the run"
 }
 
 TEST_CASE("CLI: exit codes as the README promises: paths the system refuses 1, bad option values 2", "[cli][reliability][exit]") {
-  const std::string d = tmpPath("cli_exit_codes");
-  fs::remove_all(d);
-  fs::create_directories(d);
+  const std::string d = morphage_test::freshTmpDir("cli_exit_codes");
   fs::create_symlink(d + "/loop_b", d + "/loop_a");
   fs::create_symlink(d + "/loop_a", d + "/loop_b");
   morphage_test::writeTestFile(d + "/file.txt", "x");
@@ -224,9 +223,7 @@ TEST_CASE("CLI: exit codes as the README promises: paths the system refuses 1, b
 }
 
 TEST_CASE("CLI: --max-memory refuses from sizes known before decoding, within a second", "[cli][reliability][memory]") {
-  const std::string d = tmpPath("cli_max_memory");
-  fs::remove_all(d);
-  fs::create_directories(d);
+  const std::string d = morphage_test::freshTmpDir("cli_max_memory");
   // A PNG whose header says 16000 x 16000 RGB (the pixel data is never reached).
   morphage_test::writeTestFile(d + "/mk.py",
                                "import struct, zlib, sys\n"

@@ -23,18 +23,11 @@ std::set<std::string> listTree(const std::string& dir) {
   return names;
 }
 
-std::string freshDir(const std::string& name) {
-  const std::string dir = morphage_test::tmpPath(name);
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
-
 }  // namespace
 
 TEST_CASE("OutputSet: all files or none, other files untouched; readFileBytes refuses folders and devices", "[core][output]") {
   namespace fs = std::filesystem;
-  const std::string dir = freshDir("output_set");
+  const std::string dir = morphage_test::freshTmpDir("output_set");
   morphage_test::writeTestFile(dir + "/a.txt", "old a");
   morphage_test::writeTestFile(dir + "/b.txt", "old b");
   morphage_test::writeTestFile(dir + "/user.txt", "the user's own file");
@@ -72,7 +65,7 @@ TEST_CASE("OutputSet: all files or none, other files untouched; readFileBytes re
 }
 
 TEST_CASE("OutputSet::stage writes now, renames at commit, cleans up when not committed", "[core][output]") {
-  const std::string dir = freshDir("output_stage");
+  const std::string dir = morphage_test::freshTmpDir("output_stage");
   const auto entries = [&] { return listTree(dir).size(); };
   morphage_test::writeTestFile(dir + "/keep.txt", "old");
   {  // staged from several threads, then abandoned: the temporaries and made folders go
@@ -108,7 +101,7 @@ TEST_CASE("OutputSet::stage writes now, renames at commit, cleans up when not co
 
 TEST_CASE("OutputSet::stageDirectory merges a folder file by file and never removes a user's file", "[core][output]") {
   namespace fs = std::filesystem;
-  const std::string root = freshDir("output_dir");
+  const std::string root = morphage_test::freshTmpDir("output_dir");
   const std::string dir = root + "/model";
   morphage::writeDirectoryFiles(dir, [](const std::string& d) {
     morphage_test::writeTestFile(d + "/one", "1");
@@ -156,7 +149,7 @@ TEST_CASE("OutputSet::stageDirectory merges a folder file by file and never remo
 
 TEST_CASE("removeOutputDebrisFromSignalHandler leaves nothing of an interrupted job", "[core][output][signal]") {
   namespace fs = std::filesystem;
-  const std::string root = freshDir("output_signal");
+  const std::string root = morphage_test::freshTmpDir("output_signal");
   morphage_test::writeTestFile(root + "/user.txt", "mine");
   // The child stages files, a staging folder with a nested model and new folders, then receives
   // SIGINT in the middle of its work; its handler is the one the morphage command installs.

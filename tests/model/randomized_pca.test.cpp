@@ -185,3 +185,19 @@ TEST_CASE("randomizedPCA: bad input and cancellation", "[model][randomized_pca]"
   const auto exact = morphage::PCAModel<double>::build(X);
   CHECK(rpcaMaxRelError(exact.stddev(), full.stddev()) < 1e-10);
 }
+
+TEST_CASE("randomizedPCA: constant samples give no component (as the exact build), a small real spread is kept",
+          "[model][randomized_pca]") {
+  morphage::RandomizedPCAOptions ro;
+  ro.components = 3;
+  // 20 equal samples far from the origin: the centred data is zero; what the sketch would find is
+  // the rounding of the centring.
+  Eigen::MatrixXd X = Eigen::MatrixXd::Constant(20, 30, 1234.5);
+  CHECK(morphage::randomizedPCA<double>(X, ro).numComponents() == 0);
+  CHECK(morphage::randomizedPCA<float>(X.cast<float>(), ro).numComponents() == 0);
+  // The same offset with a real spread of 1e-6 of it along one direction: one component, found.
+  for (Eigen::Index i = 0; i < X.rows(); ++i) X(i, 0) += 1e-3 * double(i % 5);
+  const auto m = morphage::randomizedPCA<double>(X, ro);
+  REQUIRE(m.numComponents() >= 1);
+  CHECK(std::abs(m.basis()(0, 0)) == Approx(1.0).epsilon(1e-9));
+}

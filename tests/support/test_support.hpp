@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <filesystem>
 #include <sys/stat.h>
 
 namespace morphage_test {
@@ -16,6 +17,14 @@ inline std::string dataPath(const std::string& name) { return std::string(MORPHA
 
 /// A fresh path in the build tree's scratch folder.
 inline std::string tmpPath(const std::string& name) { return std::string(MORPHAGE_TEST_TMP_DIR) + "/" + name; }
+
+/// tmpPath(name) emptied and created: a scratch folder of one's own for a test.
+inline std::string freshTmpDir(const std::string& name) {
+  const std::string dir = tmpPath(name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
 
 inline bool fileExists(const std::string& p) {
   struct stat st;

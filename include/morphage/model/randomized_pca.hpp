@@ -39,7 +39,8 @@ namespace morphage {
 /// Options of randomizedPCA.
 struct RandomizedPCAOptions {
   /// Number of components k, in [1, min(m, n)]. Components whose singular value is numerically
-  /// zero (<= max(m, n) eps s_0, as in the exact build) are dropped, so the model may have fewer.
+  /// zero (<= max(m, n) eps s_0, as in the exact build, or <= 16 eps ||X||_F: constant samples give
+  /// none) are dropped, so the model may have fewer.
   long components = 10;
   /// Extra columns p of the random test matrix (l = min(k + p, min(m, n))); >= 0.
   long oversampling = 10;
@@ -281,8 +282,12 @@ PCAModel<Scalar> randomizedPCAFromColumns(
   const Eigen::VectorXd sv = svd.singularValues();  // descending
   const double eps = double(std::numeric_limits<Scalar>::epsilon());
   const double tol = double(std::max(m, n)) * eps * (sv.size() ? sv(0) : 0.0);
+  // Also relative to the data's size, ||X||_F = sqrt(trace + m ||mean||^2): for constant samples
+  // (trace 0) the sketch finds only the rounding of the centring, a few eps ||X||_F.
+  const double dataNorm = std::sqrt(std::max(trace, 0.0) + double(m) * double(mean.template cast<double>().squaredNorm()));
+  const double tolData = 16.0 * eps * dataNorm;
   Index kept = 0;
-  while (kept < k && sv(kept) > tol && sv(kept) > 0) ++kept;
+  while (kept < k && sv(kept) > tol && sv(kept) > tolData && sv(kept) > 0) ++kept;
   Mat basis(n, kept);
   {
     const Mat Ur = svd.matrixU().leftCols(kept).template cast<Scalar>();
