@@ -66,6 +66,14 @@ std::vector<ImportedPart> importParts(const ImportArgs& a, const std::string& fo
     parts.push_back({"shape", s});
     if (m.color) parts.push_back({"color", {*m.color, s.points, s.cells}});
     if (m.expression) parts.push_back({"expression", {*m.expression, s.points, s.cells}});
+    // What a statismo file cannot hold is said, not dropped in silence.
+    if (m.blendshapes)
+      std::fprintf(stderr, "model import: warning: %s: its %zu expression blendshapes are not written (statismo holds PCA models "
+                   "only)\n", a.in.c_str(), m.blendshapes->names.size());
+    if (!m.landmarks.empty())
+      std::fprintf(stderr, "model import: warning: %s: its %zu landmark definitions are not written\n", a.in.c_str(), m.landmarks.size());
+    if (m.textureCoordinates.rows() > 0)
+      std::fprintf(stderr, "model import: warning: %s: its texture coordinates are not written\n", a.in.c_str());
     return parts;
   }
   if (format == "bfm2009") {

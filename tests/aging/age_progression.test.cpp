@@ -386,4 +386,24 @@ TEST_CASE("AgeProgression refuses a face that does not fit, names the figure, an
   const double k = double(m.shape.numComponents());
   CHECK(fa.mahalanobisThreshold > std::sqrt(k) + 1.5);
   CHECK(fa.mahalanobisThreshold < std::sqrt(k) + 4.0);
+  // Against scipy's chi-square quantile at the default and another quantile (Wilson-Hilferty:
+  // measured 1.1 % high at 0.99 for this model's few degrees of freedom, less at 0.9999).
+  if (havePeer("python:scipy")) {
+    for (const double q : {0.99, 0.9999}) {
+      AgeProgressionOptions o = agingSmallOptions();
+      o.plausibilityQuantile = q;
+      const double t = AgeProgression(m, o).alignFace(face).mahalanobisThreshold;
+      const std::string out = tmpPath("chi2_" + std::to_string(int(q * 1e4)) + ".txt");
+      REQUIRE(run("\"" + python() + "\" -c \"from scipy.stats import chi2; print(chi2.ppf(" + std::to_string(q) + ", " +
+                  std::to_string(int(k)) + ") ** 0.5)\" > '" + out + "'") == 0);
+      const double ref = std::stod(readTestFile(out));
+      INFO("quantile " << q << ": " << t << " vs scipy " << ref);
+      CHECK(std::abs(t - ref) < 0.02 * ref);
+    }
+  }
+  // A tighter alignment limit than the default refuses the same well-fitting face, naming it.
+  AgeProgressionOptions tight = agingSmallOptions();
+  tight.maxAlignmentRms = 0.5 * fa.rmsRelative;
+  CHECK(message(face, tight).find("% of the mean face's diagonal") != std::string::npos);
+  CHECK_FALSE(AgeProgression(m, tight).alignFace(face).plausible);
 }

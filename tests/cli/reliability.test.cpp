@@ -40,6 +40,9 @@ int reliabilityExit(const std::string& args) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+/// What interruptAfter returns when the signal came before main installed the handler.
+constexpr int kBeforeHandler = -130;
+
 /// Starts `morphage args` in its own process, sends SIGINT after `delay`, returns the exit code.
 int interruptAfter(const std::vector<std::string>& args, double delay) {
   const pid_t pid = ::fork();
@@ -61,7 +64,7 @@ int interruptAfter(const std::vector<std::string>& args, double delay) {
   ::waitpid(pid, &status, 0);
   // Killed by the signal itself: it came before main installed the handler, so before anything
   // could be written; the caller checks that nothing was, as for exit 130.
-  if (WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) return 130;
+  if (WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) return kBeforeHandler;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -168,13 +171,15 @@ TEST_CASE("CLI: Ctrl-C at any point of a long command leaves nothing of the run"
       {{"aging", "build-model", "--population", d.pop, "--out-dir", out + "/model"}, out + "/model"},
   };
   for (const auto& job : jobs) {
-    for (const double delay : {0.05, 0.3, 0.8, 1.5}) {
+    int handled = 0;  // interruptions the handler cleaned up after (the case under test)
+    for (const double delay : {0.1, 0.25, 0.6, 1.5}) {
       INFO(job.args[0] << " interrupted after " << delay << " s");
       fs::remove_all(out);
       fs::create_directories(out);
       morphage_test::writeTestFile(out + "/user.txt", "mine");
       const int code = interruptAfter(job.args, delay);
-      if (code == 130) {
+      if (code == 130 || code == kBeforeHandler) {
+        handled += code == 130;
         CHECK(snapshot(out) == std::map<std::string, std::string>{{"user.txt", "mine"}});
       } else {  // finished before the signal: the whole result, no debris
         CHECK(code == 0);
@@ -183,6 +188,8 @@ TEST_CASE("CLI: Ctrl-C at any point of a long command leaves nothing of the run"
           CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
       }
     }
+    INFO(job.args[0] << ": " << handled << " interruptions cleaned up by the handler");
+    CHECK(handled >= 1);  // else the test saw only finished runs and proved nothing
   }
 }
 

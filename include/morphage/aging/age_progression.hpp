@@ -190,9 +190,11 @@ class AgeProgression {
 
   /// Checks a face and target ages without doing the work (for all-or-nothing commands).
   /// Returns the targets as they will be used (clamped under clampAges) and fills warnings.
+  /// `alignment`, when given, receives alignFace(face).
   std::vector<double> checkInputs(const TriangleMesh<double>& face, const std::vector<double>& targets,
-                                  std::vector<std::string>* warnings = nullptr) const {
+                                  std::vector<std::string>* warnings = nullptr, FaceAlignment* alignment = nullptr) const {
     const FaceAlignment fa = alignFace(face);
+    if (alignment) *alignment = fa;
     if (!fa.plausible) {
       std::string why;
       if (fa.rmsRelative > fa.rmsLimit)
@@ -288,7 +290,7 @@ class AgeProgression {
   AgeProgressionResult run(const TriangleMesh<double>& face, const Image<std::uint8_t>* texture,
                            std::optional<double> startAge, const std::vector<double>& targetsIn) const {
     AgeProgressionResult res;
-    const std::vector<double> targets = checkInputs(face, targetsIn, &res.warnings);
+    const std::vector<double> targets = checkInputs(face, targetsIn, &res.warnings, &res.alignment);
     const int S = opt_.mapSize;
     const std::size_t nAges = targets.size(), stagesPerAge = 4;
     const std::size_t totalStages = 2 + nAges * stagesPerAge;
@@ -297,8 +299,7 @@ class AgeProgression {
     step("prepare");
 
     const Eigen::Index nv = model_.numVertices();
-    res.alignment = alignFace(face);
-    const FaceAlignment& fa = res.alignment;
+    const FaceAlignment& fa = res.alignment;  // from checkInputs
     const Eigen::VectorXd x0 = flatten(fa.toModel.apply(face.vertices));  // in the model's frame
     const Eigen::VectorXd alphaOrg = model_.shape.coefficients(x0);
     for (const auto& a : model_.attributes) res.startAttributes[a.name] = predictShape(a, alphaOrg);
